@@ -1,0 +1,118 @@
+//! The `firewatch` subcommands: argument parsing, files, threads and the
+//! terminal. Errors from bad input exit with code 2 and name what and where;
+//! everything already written stays on disk.
+
+mod montecarlo;
+mod plan;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use crate::coalition::Method;
+use crate::model::{Mission, MissionError};
+
+/// Wildfire monitoring with coalitions of autonomous UAVs.
+#[derive(Debug, Parser)]
+#[command(name = "firewatch", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Form the coalitions of one scenario with every method; write a Fig. 3
+    /// style picture, plan.json and GeoJSON.
+    Plan(plan::PlanArgs),
+    /// Evaluate many random scenarios (the paper's Fig. 4): distributed
+    /// methods against the centralized optimum.
+    Montecarlo(montecarlo::MonteCarloArgs),
+}
+
+/// Options shared by the algorithm commands.
+#[derive(Debug, clap::Args)]
+struct Common {
+    /// Mission file (TOML).
+    mission: PathBuf,
+    /// Seed of the (first) scenario; default from the mission file.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Output directory.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Override the swarm network's loss probability (0..1).
+    #[arg(long)]
+    loss: Option<f64>,
+    /// Methods to run (repeat or comma-separate); default all.
+    #[arg(long, value_delimiter = ',')]
+    method: Vec<Method>,
+}
+
+impl Common {
+    fn load(&self) -> Result<Mission, CliError> {
+        let mut m = Mission::load(&self.mission)?;
+        if let Some(loss) = self.loss {
+            if !(0.0..1.0).contains(&loss) {
+                return Err(CliError::Usage(format!(
+                    "--loss must be in [0, 1), got {loss}"
+                )));
+            }
+            m.network.loss = loss;
+        }
+        Ok(m)
+    }
+
+    fn methods(&self) -> Vec<Method> {
+        if self.method.is_empty() {
+            Method::ALL.to_vec()
+        } else {
+            let mut v = self.method.clone();
+            v.sort();
+            v.dedup();
+            v
+        }
+    }
+}
+
+/// Errors that end a command.
+#[derive(Debug, thiserror::Error)]
+enum CliError {
+    /// Bad mission file.
+    #[error(transparent)]
+    Mission(#[from] MissionError),
+    /// Bad command-line value.
+    #[error("{0}")]
+    Usage(String),
+    /// Anything else (IO while writing results, solver failure).
+    #[error(transparent)]
+    Other(#[from] anyhow::Error),
+}
+
+/// Run the command line; the process exit code.
+pub fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Plan(a) => plan::run(a),
+        Command::Montecarlo(a) => montecarlo::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e @ (CliError::Mission(_) | CliError::Usage(_))) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+        Err(CliError::Other(e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

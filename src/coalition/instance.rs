@@ -1,0 +1,145 @@
+//! One allocation problem: the placed coalitions with their sector points and
+//! requirements, and the followers that could fill them.
+
+use serde::{Deserialize, Serialize};
+
+use super::placement::{place, Placement};
+use super::sectors::{sector_points, SectorPoint};
+use super::value::Requirement;
+use crate::model::{Follower, Mission, Scenario, Vec2};
+
+/// One coalition: a leader's zone over the fire.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Coalition {
+    /// Index (also the leader's index).
+    pub id: usize,
+    /// Centre of the zone, where the leader loiters.
+    pub centre: Vec2,
+    /// Radius of the zone, metres.
+    pub radius_m: f64,
+    /// Fraction of the zone over the fire.
+    pub overlap: f64,
+    /// Region priority announced in the proposal (percent of the zone on fire).
+    pub priority: u8,
+    /// `[P_k, R_k]` and the mission time.
+    pub requirement: Requirement,
+    /// One point per sector.
+    pub sectors: Vec<SectorPoint>,
+}
+
+/// A place to fill: one sector of one coalition.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Place {
+    /// Coalition index.
+    pub coalition: usize,
+    /// Sector index within the coalition.
+    pub sector: usize,
+    /// The sector point.
+    pub pos: Vec2,
+}
+
+/// A scenario with its coalitions placed.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Instance {
+    /// The drawn scenario.
+    pub scenario: Scenario,
+    /// The coalitions.
+    pub coalitions: Vec<Coalition>,
+    /// How the leaders were placed.
+    pub placement: Placement,
+    /// Observer orbit radius, metres.
+    pub orbit_radius_m: f64,
+}
+
+impl Instance {
+    /// Place the coalitions of `mission` over the fire of `scenario`.
+    pub fn build(mission: &Mission, scenario: Scenario) -> Instance {
+        let c = &mission.coalitions;
+        let placement = place(
+            &scenario.fire,
+            scenario.field_m,
+            c.count,
+            c.radius_m,
+            c.min_overlap,
+        );
+        let requirement = Requirement::from_mission(mission);
+        let coalitions = placement
+            .centres
+            .iter()
+            .zip(&placement.overlaps)
+            .enumerate()
+            .map(|(id, (centre, overlap))| Coalition {
+                id,
+                centre: *centre,
+                radius_m: c.radius_m,
+                overlap: *overlap,
+                priority: (overlap * 100.0).round() as u8,
+                requirement: requirement.clone(),
+                sectors: sector_points(*centre, c.radius_m, c.sectors),
+            })
+            .collect();
+        Instance {
+            scenario,
+            coalitions,
+            placement,
+            orbit_radius_m: c.orbit_radius_m,
+        }
+    }
+
+    /// Draw scenario `seed` of `mission` and place its coalitions.
+    pub fn generate(mission: &Mission, seed: u64) -> Instance {
+        Instance::build(mission, Scenario::generate(mission, seed))
+    }
+
+    /// The followers.
+    pub fn followers(&self) -> &[Follower] {
+        &self.scenario.followers
+    }
+
+    /// Every place, coalition by coalition, sector by sector.
+    pub fn places(&self) -> Vec<Place> {
+        self.coalitions
+            .iter()
+            .flat_map(|c| {
+                c.sectors.iter().map(move |s| Place {
+                    coalition: c.id,
+                    sector: s.sector,
+                    pos: s.pos,
+                })
+            })
+            .collect()
+    }
+
+    /// Index of a place in [`Instance::places`].
+    pub fn place_index(&self, coalition: usize, sector: usize) -> usize {
+        self.coalitions[..coalition]
+            .iter()
+            .map(|c| c.sectors.len())
+            .sum::<usize>()
+            + sector
+    }
+
+    /// True when follower `j` may join coalition `k`.
+    pub fn eligible(&self, j: usize, k: usize) -> bool {
+        let c = &self.coalitions[k];
+        c.requirement
+            .feasible(&self.scenario.followers[j], c.centre)
+    }
+
+    /// True when follower `j` may join at least one coalition.
+    pub fn eligible_anywhere(&self, j: usize) -> bool {
+        (0..self.coalitions.len()).any(|k| self.eligible(j, k))
+    }
+
+    /// Straight-line distance from follower `j`'s start to a place.
+    pub fn distance(&self, j: usize, place: &Place) -> f64 {
+        (place.pos - self.scenario.followers[j].pos).norm()
+    }
+
+    /// True when the mission needs extra resources (non-separable objective).
+    pub fn has_resources(&self) -> bool {
+        self.coalitions
+            .iter()
+            .any(|c| c.requirement.has_resources())
+    }
+}

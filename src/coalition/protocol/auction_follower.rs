@@ -1,0 +1,162 @@
+//! The auction follower: holds a price that only rises, keeps the highest bid,
+//! tells the outbid leader, and commits when its holder assigns it a sector.
+
+use super::messages::{pack, unpack, Answer, AssignAck, Outbid, Response};
+use super::requests::{ReplyCache, Requests};
+use super::{Addr, Machine, Message, Outbox, Time, Timing, Transmit};
+use crate::model::Follower;
+
+/// A follower running the auction.
+#[derive(Debug)]
+pub struct AuctionFollower {
+    me: Follower,
+    out: Outbox,
+    cache: ReplyCache,
+    /// Outbid notices not yet acknowledged.
+    notices: Requests,
+    price: f64,
+    holder: Option<(u16, u8)>,
+    /// Final (leader, sector) once committed.
+    pub assigned: Option<(u16, u8)>,
+}
+
+impl AuctionFollower {
+    /// A follower with this identity, at price 0.
+    pub fn new(me: Follower, timing: Timing) -> AuctionFollower {
+        AuctionFollower {
+            me,
+            out: Outbox::default(),
+            cache: ReplyCache::default(),
+            notices: Requests::new(timing.retransmit, timing.max_retries),
+            price: 0.0,
+            holder: None,
+            assigned: None,
+        }
+    }
+
+    fn quote(&mut self, leader: u16) {
+        self.out.send(
+            Addr::Leader(leader),
+            Message::Response(Response {
+                follower: self.me.id as u16,
+                leader,
+                x_m: self.me.pos.x as f32,
+                y_m: self.me.pos.y as f32,
+                speed_mps: self.me.speed_mps as f32,
+                flight_time_s: self.me.flight_time_s as f32,
+                properties: pack(&self.me.identity.properties),
+                resources: pack(&self.me.identity.resources),
+                price: self.price,
+            }),
+        );
+    }
+
+    fn reply(&mut self, leader: u16, seq: u16, msg: Message) {
+        self.cache.put(leader, seq, msg);
+        self.out.send(Addr::Leader(leader), msg);
+    }
+
+    fn shown_price(&self) -> f64 {
+        if self.assigned.is_some() {
+            f64::INFINITY
+        } else {
+            self.price
+        }
+    }
+}
+
+impl Machine for AuctionFollower {
+    fn handle(&mut self, msg: &Message, now: Time) {
+        let id = self.me.id as u16;
+        match msg {
+            Message::Proposal(p) => {
+                let need = unpack(&p.required_properties, self.me.identity.properties.len());
+                let meets = need
+                    .iter()
+                    .zip(&self.me.identity.properties)
+                    .all(|(n, have)| have >= n);
+                if meets && self.assigned.is_none() {
+                    self.quote(p.leader);
+                }
+            }
+            Message::Bid(b) if b.follower == id => {
+                if let Some(r) = self.cache.get(b.leader, b.seq) {
+                    self.out.send(Addr::Leader(b.leader), r);
+                    return;
+                }
+                let accept = self.assigned.is_none() && b.amount > self.price;
+                if accept {
+                    if let Some((l, s)) = self.holder {
+                        if (l, s) != (b.leader, b.sector) {
+                            let seq = self.notices.next_seq();
+                            let o = Outbid {
+                                follower: id,
+                                leader: l,
+                                seq,
+                                sector: s,
+                                price: b.amount,
+                            };
+                            self.notices.send(
+                                seq,
+                                Addr::Leader(l),
+                                Message::Outbid(o),
+                                now,
+                                &mut self.out,
+                            );
+                        }
+                    }
+                    self.price = b.amount;
+                    self.holder = Some((b.leader, b.sector));
+                }
+                let a = Answer {
+                    follower: id,
+                    leader: b.leader,
+                    seq: b.seq,
+                    accept,
+                    price: self.shown_price(),
+                };
+                self.reply(b.leader, b.seq, Message::Answer(a));
+            }
+            Message::OutbidAck(a) if a.follower == id => {
+                self.notices.complete(a.seq);
+            }
+            Message::Assign(a) if a.follower == id => {
+                if let Some(m) = self.cache.get(a.leader, a.seq) {
+                    self.out.send(Addr::Leader(a.leader), m);
+                    return;
+                }
+                let accept = match self.assigned {
+                    Some((l, _)) => l == a.leader,
+                    None => self.holder.map(|h| h.0) == Some(a.leader),
+                };
+                if accept {
+                    self.assigned = Some((a.leader, a.sector));
+                    self.holder = Some((a.leader, a.sector));
+                }
+                let ack = AssignAck {
+                    follower: id,
+                    leader: a.leader,
+                    seq: a.seq,
+                    sector: a.sector,
+                    accept,
+                    price: self.shown_price(),
+                };
+                self.reply(a.leader, a.seq, Message::AssignAck(ack));
+            }
+            _ => {}
+        }
+    }
+
+    fn handle_timeout(&mut self, now: Time) {
+        // A leader that never acknowledges is gone; nothing more to do.
+        self.notices.on_timeout(now, &mut self.out);
+    }
+
+    fn poll_transmit(&mut self) -> Option<Transmit> {
+        self.out.pop()
+    }
+
+    fn poll_timeout(&self) -> Option<Time> {
+        self.notices.next_deadline()
+    }
+}

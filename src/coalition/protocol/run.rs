@@ -1,0 +1,131 @@
+//! Run one distributed method on an instance: build a leader machine per
+//! coalition and a follower machine per drone, connect them over
+//! [`SimNet`], drive to the end in virtual time and collect the result.
+
+use serde::{Deserialize, Serialize};
+
+use super::auction_follower::AuctionFollower;
+use super::auction_leader::AuctionLeader;
+use super::network::{Harness, LinkModel, NetStats, SimNet};
+use super::paper_follower::PaperFollower;
+use super::paper_leader::PaperLeader;
+use super::{Leader, Machine, Time, Timing};
+use crate::coalition::assignment::{Assigned, Assignment};
+use crate::coalition::instance::Instance;
+
+/// Which distributed method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Distributed {
+    /// The paper's bids and yes/no answers.
+    Paper,
+    /// The price-based auction.
+    Auction,
+}
+
+/// How to run it.
+#[derive(Debug, Clone, Copy)]
+pub struct RunConfig {
+    /// The medium.
+    pub link: LinkModel,
+    /// Protocol timing.
+    pub timing: Timing,
+    /// Seed of the medium's randomness.
+    pub seed: u64,
+    /// Virtual-time limit.
+    pub limit: Time,
+}
+
+/// What a run produced.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct RunResult {
+    /// Confirmed members.
+    pub assignment: Assignment,
+    /// Network counters.
+    pub stats: NetStats,
+    /// Most bid rounds of any leader.
+    pub rounds: u32,
+    /// Virtual time when the last leader finished, seconds.
+    pub formation_time_s: f64,
+    /// True when every leader finished within the limit.
+    pub completed: bool,
+}
+
+/// Value of a filled place in the auction: more than any total distance.
+pub fn fill_value_m(inst: &Instance) -> f64 {
+    let diag = inst.scenario.field_m * std::f64::consts::SQRT_2;
+    (inst.places().len() as f64 + 1.0) * diag
+}
+
+/// Run `method` on `inst`.
+pub fn run(inst: &Instance, method: Distributed, cfg: &RunConfig) -> RunResult {
+    let start = Time::ZERO;
+    let orbit = inst.orbit_radius_m;
+    let fill = fill_value_m(inst);
+    let leaders: Vec<Box<dyn Leader>> = inst
+        .coalitions
+        .iter()
+        .map(|c| -> Box<dyn Leader> {
+            match method {
+                Distributed::Paper => {
+                    Box::new(PaperLeader::new(c.clone(), orbit, cfg.timing, start))
+                }
+                Distributed::Auction => Box::new(AuctionLeader::new(
+                    c.clone(),
+                    orbit,
+                    cfg.timing,
+                    start,
+                    fill,
+                )),
+            }
+        })
+        .collect();
+    let followers: Vec<Box<dyn Machine>> = inst
+        .followers()
+        .iter()
+        .map(|f| -> Box<dyn Machine> {
+            match method {
+                Distributed::Paper => Box::new(PaperFollower::new(f.clone(), cfg.timing)),
+                Distributed::Auction => Box::new(AuctionFollower::new(f.clone(), cfg.timing)),
+            }
+        })
+        .collect();
+    let positions = inst
+        .coalitions
+        .iter()
+        .map(|c| c.centre)
+        .chain(inst.followers().iter().map(|f| f.pos))
+        .collect();
+    let net = SimNet::new(cfg.link, cfg.seed, positions, inst.coalitions.len());
+    let mut h = Harness {
+        leaders,
+        followers,
+        net,
+        now: start,
+    };
+    h.drive(cfg.limit);
+    let outcomes: Vec<_> = h.leaders.iter().map(|l| l.outcome()).collect();
+    let assignment = Assignment::new(
+        outcomes
+            .iter()
+            .flat_map(|o| {
+                o.members.iter().map(move |(s, j)| Assigned {
+                    coalition: o.coalition,
+                    sector: *s,
+                    drone: *j,
+                })
+            })
+            .collect(),
+    );
+    RunResult {
+        assignment,
+        stats: h.net.stats,
+        rounds: outcomes.iter().map(|o| o.rounds).max().unwrap_or(0),
+        formation_time_s: outcomes
+            .iter()
+            .filter_map(|o| o.finished_at)
+            .max()
+            .unwrap_or(h.now)
+            .secs(),
+        completed: outcomes.iter().all(|o| o.done),
+    }
+}

@@ -1,0 +1,186 @@
+//! Requirements `[P_k, R_k]`, feasibility of a follower for a coalition, and
+//! the coalition value `v(C_k) = sum_l gamma(sum_j r_j^l / R_k^l)`.
+//!
+//! The battery is the resource every follower has. The paper shows that with
+//! the battery as the only resource, maximising `v` amounts to minimising the
+//! distance of the members to their places; with the penalty `L -> infinity`
+//! for an unfilled place, the objective of every method is lexicographic:
+//! first the most places filled, then the best `sum_l gamma` over the extra
+//! resources of the mission, then the least total distance ([`Score`]).
+
+use serde::{Deserialize, Serialize};
+
+use crate::model::mission::{Mission, ResourceKind};
+use crate::model::{Follower, Vec2};
+
+/// Penalty of an insufficient resource (`gamma(x) = -L` for `x < 1`).
+pub const PENALTY_L: f64 = 1e6;
+
+/// The paper's `gamma`: `-L` when the resource is insufficient, `-x` (the
+/// over-provisioning) when it is enough.
+///
+/// The paper writes `x <= 1` for the insufficient case; since its constraint
+/// (1) calls `sum r >= R` sufficient, exactly enough (`x = 1`) counts as
+/// sufficient here.
+pub fn gamma(x: f64) -> f64 {
+    if x < 1.0 - 1e-12 {
+        -PENALTY_L
+    } else {
+        -x
+    }
+}
+
+/// What a coalition region needs.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Requirement {
+    /// `P_k`: element-wise maximum of the tasks' property needs.
+    pub properties: Vec<f64>,
+    /// `R_k`: sum of the tasks' extra-resource needs (0 = not needed).
+    pub resources: Vec<f64>,
+    /// Time each member must spend on station, seconds.
+    pub mission_time_s: f64,
+}
+
+impl Requirement {
+    /// The requirement of every coalition of a mission.
+    pub fn from_mission(mission: &Mission) -> Requirement {
+        let props = mission.property_names();
+        let res = mission.resource_names();
+        let mut properties = vec![0.0f64; props.len()];
+        let mut resources = vec![0.0; res.len()];
+        for task in &mission.coalitions.tasks {
+            for (i, name) in props.iter().enumerate() {
+                if let Some(v) = task.properties.get(name) {
+                    properties[i] = properties[i].max(*v);
+                }
+            }
+            for (i, name) in res.iter().enumerate() {
+                if let Some(v) = task.resources.get(name) {
+                    resources[i] += *v;
+                }
+            }
+        }
+        Requirement {
+            properties,
+            resources,
+            mission_time_s: mission.mission.mission_time_s,
+        }
+    }
+
+    /// True when the follower's properties meet `P_k` element-wise.
+    pub fn properties_met(&self, properties: &[f64]) -> bool {
+        self.properties
+            .iter()
+            .enumerate()
+            .all(|(i, need)| properties.get(i).copied().unwrap_or(0.0) >= *need)
+    }
+
+    /// True when the follower can fly to `centre` and still stay the whole
+    /// mission on station (the paper's `d_jk <= D`).
+    pub fn reachable(&self, pos: Vec2, speed_mps: f64, flight_time_s: f64, centre: Vec2) -> bool {
+        (centre - pos).norm() / speed_mps + self.mission_time_s <= flight_time_s
+    }
+
+    /// Feasibility of a follower for a coalition centred at `centre`.
+    pub fn feasible(&self, f: &Follower, centre: Vec2) -> bool {
+        self.properties_met(&f.identity.properties)
+            && self.reachable(f.pos, f.speed_mps, f.flight_time_s, centre)
+    }
+
+    /// True when the mission needs any extra resource: the objective is then
+    /// not separable per place and needs the MILP.
+    pub fn has_resources(&self) -> bool {
+        self.resources.iter().any(|r| *r > 0.0)
+    }
+
+    /// `sum_l gamma(sum_j r_j^l / R_k^l)` over the extra resources needed.
+    pub fn resource_value<'a>(&self, members: impl Iterator<Item = &'a Follower> + Clone) -> f64 {
+        self.resources
+            .iter()
+            .enumerate()
+            .filter(|(_, need)| **need > 0.0)
+            .map(|(l, need)| {
+                let have: f64 = members
+                    .clone()
+                    .map(|f| f.identity.resources.get(l).copied().unwrap_or(0.0))
+                    .sum();
+                gamma(have / need)
+            })
+            .sum()
+    }
+}
+
+/// Names the kinds of resource for reports.
+pub fn resource_kinds(mission: &Mission) -> Vec<ResourceKind> {
+    mission.followers.resources.iter().map(|r| r.kind).collect()
+}
+
+/// The lexicographic objective of an allocation (larger is better).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Score {
+    /// Places filled.
+    pub filled: usize,
+    /// `sum_k sum_l gamma(..)` over the extra resources (0 when none).
+    pub resource_value: f64,
+    /// Total straight-line distance from the members' starts to their places.
+    pub distance_m: f64,
+}
+
+impl Score {
+    /// True when `self` is at least as good as `other` up to `tol` metres.
+    pub fn at_least(&self, other: &Score, tol: f64) -> bool {
+        if self.filled != other.filled {
+            return self.filled > other.filled;
+        }
+        if (self.resource_value - other.resource_value).abs() > 1e-6 {
+            return self.resource_value > other.resource_value;
+        }
+        self.distance_m <= other.distance_m + tol
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gamma_penalises_shortage_harshly_and_surplus_linearly() {
+        assert_eq!(gamma(0.5), -PENALTY_L);
+        assert_eq!(gamma(1.0), -1.0);
+        assert_eq!(gamma(2.5), -2.5);
+    }
+
+    #[test]
+    fn reachability_is_transit_plus_mission_within_flight_time() {
+        let r = Requirement {
+            properties: vec![],
+            resources: vec![],
+            mission_time_s: 900.0,
+        };
+        let at = Vec2::new(0.0, 0.0);
+        // 3000 m at 10 m/s is 300 s; 300 + 900 = 1200.
+        assert!(r.reachable(at, 10.0, 1200.0, Vec2::new(3000.0, 0.0)));
+        assert!(!r.reachable(at, 10.0, 1199.0, Vec2::new(3000.0, 0.0)));
+    }
+
+    #[test]
+    fn scores_compare_filled_first_then_distance() {
+        let a = Score {
+            filled: 6,
+            resource_value: 0.0,
+            distance_m: 9000.0,
+        };
+        let b = Score {
+            filled: 5,
+            resource_value: 0.0,
+            distance_m: 100.0,
+        };
+        assert!(a.at_least(&b, 0.0) && !b.at_least(&a, 0.0));
+        let c = Score {
+            filled: 6,
+            resource_value: 0.0,
+            distance_m: 8000.0,
+        };
+        assert!(c.at_least(&a, 0.0) && !a.at_least(&c, 0.0));
+    }
+}

@@ -1,0 +1,32 @@
+//! Firewatch: wildfire monitoring with coalitions of autonomous UAVs.
+//!
+//! Fixed-wing leaders and rotary observers form coalitions by a distributed
+//! leader-follower negotiation in which no leader ever talks to another leader,
+//! then cover a fire zone with clockwise orbits in sectors.
+//!
+//! # Layout
+//!
+//! The crate is a pure core with thin drivers around it. Nothing in the core
+//! reads a clock, a socket or a global random generator: time is a parameter
+//! ([`coalition::protocol::Time`]) and randomness comes from a seeded RNG owned
+//! by the caller, so every result is reproducible from its seed on any number
+//! of threads.
+//!
+//! - [`model`]: geometry (local east/north metres with a WGS84 origin), the
+//!   mission file, the fire zone, the fleet and its identity vectors `I = [p, r]`,
+//!   and the random scenario drawn from a mission and a seed.
+//! - [`coalition`]: leader placement, sectors, requirements and the coalition
+//!   value `v(C)`, the allocation problem, the exact centralized optimum, and the
+//!   two distributed methods (`paper`, `auction`) as sans-IO state machines
+//!   driven by a deterministic in-process network ([`coalition::network`]).
+//! - [`report`]: pictures (PNG and SVG), GeoJSON and JSON results.
+//! - [`cli`]: the `firewatch` subcommands, the only place that touches files,
+//!   threads and the terminal.
+//!
+//! The design notes (geometry of sectors, the value function, the message set)
+//! live in `docs/`.
+
+pub mod cli;
+pub mod coalition;
+pub mod model;
+pub mod report;

@@ -1,0 +1,157 @@
+//! The fire zone: a random non-convex polygon in the field, and how much of a
+//! coalition zone (a disc) lies over it.
+
+use geo::{Area, BooleanOps, Contains, Coord, LineString, Point, Polygon};
+use rand::{Rng, RngExt};
+use serde::{Deserialize, Serialize};
+
+use super::geometry::{from_bearing, Vec2};
+
+/// Segments used to draw a disc as a polygon (area error below 0.2 %).
+pub const DISC_SEGMENTS: usize = 96;
+
+/// A fire zone in the local frame.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct FireZone {
+    /// Vertices, counter-clockwise, not closed.
+    pub vertices: Vec<Vec2>,
+}
+
+impl FireZone {
+    /// Draw a star-shaped, non-convex fire of `n` vertices around a random
+    /// centre that keeps the whole fire inside a field of side `field`.
+    pub fn random<R: Rng + ?Sized>(
+        rng: &mut R,
+        field: f64,
+        n: usize,
+        mean_radius: f64,
+        irregularity: f64,
+    ) -> FireZone {
+        let reach = mean_radius * (1.0 + irregularity);
+        let margin = reach.min(field / 2.0);
+        let centre = Vec2::new(
+            rng.random_range(margin..=field - margin),
+            rng.random_range(margin..=field - margin),
+        );
+        let step = std::f64::consts::TAU / n as f64;
+        let mut vertices = Vec::with_capacity(n);
+        for i in 0..n {
+            // Bearings increase clockwise; walk them backwards for a CCW ring.
+            let b = -(i as f64 + rng.random_range(-0.3..0.3)) * step;
+            let r = mean_radius * (1.0 + irregularity * rng.random_range(-1.0..1.0));
+            let p = centre + from_bearing(b) * r;
+            vertices.push(Vec2::new(p.x.clamp(0.0, field), p.y.clamp(0.0, field)));
+        }
+        FireZone { vertices }
+    }
+
+    /// The zone as a `geo` polygon.
+    pub fn polygon(&self) -> Polygon<f64> {
+        polygon_of(&self.vertices)
+    }
+
+    /// Area in square metres.
+    pub fn area_m2(&self) -> f64 {
+        self.polygon().unsigned_area()
+    }
+
+    /// Centroid of the vertices.
+    pub fn centre(&self) -> Vec2 {
+        self.vertices.iter().sum::<Vec2>() / self.vertices.len() as f64
+    }
+
+    /// True when the point is inside the zone.
+    pub fn contains(&self, p: Vec2) -> bool {
+        self.polygon().contains(&Point::new(p.x, p.y))
+    }
+
+    /// Fraction of the disc (`centre`, `radius`) that lies over the fire.
+    pub fn overlap(&self, centre: Vec2, radius: f64) -> f64 {
+        overlap_of(&self.polygon(), centre, radius)
+    }
+
+    /// True when some edge turns the other way: the zone is not convex.
+    pub fn is_non_convex(&self) -> bool {
+        let n = self.vertices.len();
+        let mut signs = (false, false);
+        for i in 0..n {
+            let a = self.vertices[i];
+            let b = self.vertices[(i + 1) % n];
+            let c = self.vertices[(i + 2) % n];
+            let cross = (b - a).perp(&(c - b));
+            if cross > 0.0 {
+                signs.0 = true;
+            } else if cross < 0.0 {
+                signs.1 = true;
+            }
+        }
+        signs.0 && signs.1
+    }
+}
+
+/// Fraction of the disc that lies over `fire`.
+pub fn overlap_of(fire: &Polygon<f64>, centre: Vec2, radius: f64) -> f64 {
+    let disc = disc(centre, radius);
+    let inter = disc.intersection(fire).unsigned_area();
+    (inter / disc.unsigned_area()).clamp(0.0, 1.0)
+}
+
+/// A disc as a polygon of [`DISC_SEGMENTS`] sides.
+pub fn disc(centre: Vec2, radius: f64) -> Polygon<f64> {
+    let pts: Vec<Vec2> = (0..DISC_SEGMENTS)
+        .map(|i| {
+            let a = i as f64 / DISC_SEGMENTS as f64 * std::f64::consts::TAU;
+            centre + Vec2::new(a.cos(), a.sin()) * radius
+        })
+        .collect();
+    polygon_of(&pts)
+}
+
+fn polygon_of(pts: &[Vec2]) -> Polygon<f64> {
+    let mut ring: Vec<Coord<f64>> = pts.iter().map(|p| Coord { x: p.x, y: p.y }).collect();
+    if let Some(&first) = ring.first() {
+        ring.push(first);
+    }
+    Polygon::new(LineString::from(ring), vec![])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn random_fires_stay_in_the_field_and_are_non_convex() {
+        let mut non_convex = 0;
+        for seed in 0..50 {
+            let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(seed);
+            let f = FireZone::random(&mut rng, 10_000.0, 14, 2_500.0, 0.4);
+            assert!(f
+                .vertices
+                .iter()
+                .all(|v| (0.0..=10_000.0).contains(&v.x) && (0.0..=10_000.0).contains(&v.y)));
+            assert!(f.area_m2() > 1e6);
+            non_convex += f.is_non_convex() as usize;
+        }
+        assert!(
+            non_convex >= 48,
+            "only {non_convex} of 50 fires are non-convex"
+        );
+    }
+
+    #[test]
+    fn overlap_of_a_disc_inside_a_square_is_one_and_half_on_an_edge() {
+        let square = FireZone {
+            vertices: vec![
+                Vec2::new(0.0, 0.0),
+                Vec2::new(100.0, 0.0),
+                Vec2::new(100.0, 100.0),
+                Vec2::new(0.0, 100.0),
+            ],
+        };
+        let inside = square.overlap(Vec2::new(50.0, 50.0), 10.0);
+        assert!((inside - 1.0).abs() < 1e-6, "{inside}");
+        assert!((square.overlap(Vec2::new(100.0, 50.0), 10.0) - 0.5).abs() < 1e-3);
+        assert_eq!(square.overlap(Vec2::new(500.0, 50.0), 10.0), 0.0);
+    }
+}

@@ -1,0 +1,806 @@
+//! The mission file (TOML): field, fire, coalitions, fleet distributions,
+//! swarm network and protocol timing. Every field has a unit in its name.
+//!
+//! Loading never panics on bad input: a syntax error names the file, line and
+//! column; a value out of range names the file, the field and its line.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::geometry::GeoOrigin;
+
+/// Properties an identity vector can carry (fixed-size swarm message field).
+pub const MAX_PROPERTIES: usize = 8;
+/// Extra resources an identity vector can carry (fixed-size swarm message field).
+pub const MAX_RESOURCES: usize = 8;
+
+/// Why a mission file could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum MissionError {
+    /// The file could not be read.
+    #[error("cannot read mission file {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML or does not match the mission schema.
+    #[error("{path}:{line}:{column}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What the parser said.
+        message: String,
+    },
+    /// A value is syntactically fine but not usable.
+    #[error("{path}:{line}: field `{field}`: {message}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line of the field (0 when the field was left out).
+        line: usize,
+        /// Dotted path of the field, e.g. `followers.speed_mps`.
+        field: String,
+        /// What is wrong and what would be accepted.
+        message: String,
+    },
+}
+
+/// A value drawn uniformly from `[min, max]`; a single number means fixed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(from = "RangeRepr", into = "RangeRepr")]
+pub struct Uniform {
+    /// Lower bound.
+    pub min: f64,
+    /// Upper bound.
+    pub max: f64,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(untagged)]
+enum RangeRepr {
+    Fixed(f64),
+    Range([f64; 2]),
+}
+
+impl From<RangeRepr> for Uniform {
+    fn from(r: RangeRepr) -> Self {
+        match r {
+            RangeRepr::Fixed(v) => Uniform { min: v, max: v },
+            RangeRepr::Range([min, max]) => Uniform { min, max },
+        }
+    }
+}
+
+impl From<Uniform> for RangeRepr {
+    fn from(u: Uniform) -> Self {
+        if u.min == u.max {
+            RangeRepr::Fixed(u.min)
+        } else {
+            RangeRepr::Range([u.min, u.max])
+        }
+    }
+}
+
+impl Uniform {
+    /// Draw one value.
+    pub fn sample<R: rand::Rng + ?Sized>(&self, rng: &mut R) -> f64 {
+        use rand::RngExt;
+        if self.max > self.min {
+            rng.random_range(self.min..=self.max)
+        } else {
+            self.min
+        }
+    }
+}
+
+/// A whole mission file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mission {
+    /// Name, seed, mission length.
+    pub mission: MissionSection,
+    /// The square field.
+    pub field: FieldSection,
+    /// How the random fire zone is drawn.
+    pub fire: FireSection,
+    /// Coalitions, sectors and tasks.
+    pub coalitions: CoalitionSection,
+    /// The leader drones (fixed-wing).
+    #[serde(default)]
+    pub leaders: LeaderSection,
+    /// The follower (observer) drones, rotary.
+    pub followers: FollowerSection,
+    /// The swarm radio network.
+    #[serde(default)]
+    pub network: NetworkSection,
+    /// Negotiation timing and the auction's precision.
+    #[serde(default)]
+    pub protocol: ProtocolSection,
+}
+
+/// `[mission]`
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MissionSection {
+    /// Free text name.
+    pub name: String,
+    /// Seed of the first scenario.
+    #[serde(default)]
+    pub seed: u64,
+    /// Time each observer must spend on station, seconds (the paper: 15 min).
+    pub mission_time_s: f64,
+    /// Scenarios of a Monte Carlo evaluation.
+    #[serde(default = "default_runs")]
+    pub runs: usize,
+}
+
+fn default_runs() -> usize {
+    100
+}
+
+/// `[field]`
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FieldSection {
+    /// Side L of the square field, metres.
+    pub size_m: f64,
+    /// WGS84 position of the field's south-west corner.
+    pub origin: GeoOrigin,
+}
+
+/// `[fire]`
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FireSection {
+    /// Vertices of the fire polygon.
+    #[serde(default = "default_vertices")]
+    pub vertices: usize,
+    /// Mean distance of the vertices from the fire's centre, metres.
+    pub mean_radius_m: f64,
+    /// Relative spread of the vertex radii, in `[0, 0.9]`; larger is more ragged.
+    #[serde(default = "default_irregularity")]
+    pub irregularity: f64,
+}
+
+fn default_vertices() -> usize {
+    14
+}
+fn default_irregularity() -> f64 {
+    0.4
+}
+
+/// One task of a coalition region: properties it needs and resources it uses.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskSpec {
+    /// Minimum value of each named property, e.g. `{ camera_class = 2 }`.
+    #[serde(default)]
+    pub properties: BTreeMap<String, f64>,
+    /// Amount of each named extra resource, e.g. `{ thermal_camera = 1 }`.
+    #[serde(default)]
+    pub resources: BTreeMap<String, f64>,
+}
+
+/// `[coalitions]`
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CoalitionSection {
+    /// Number of coalitions C (one leader each).
+    pub count: usize,
+    /// Sectors S per coalition, one observer each.
+    pub sectors: usize,
+    /// Radius of a coalition zone, metres.
+    pub radius_m: f64,
+    /// Fraction of each coalition zone that must lie over the fire.
+    #[serde(default = "default_overlap")]
+    pub min_overlap: f64,
+    /// Radius of an observer's clockwise orbit around its sector point, metres.
+    #[serde(default = "default_orbit")]
+    pub orbit_radius_m: f64,
+    /// Tasks found in every coalition region (P_k is their element-wise max,
+    /// R_k their sum).
+    #[serde(default)]
+    pub tasks: Vec<TaskSpec>,
+}
+
+fn default_overlap() -> f64 {
+    0.8
+}
+fn default_orbit() -> f64 {
+    30.0
+}
+
+/// `[leaders]`
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LeaderSection {
+    /// Cruise airspeed of the fixed-wing leaders, m/s.
+    #[serde(default = "default_leader_speed")]
+    pub speed_mps: f64,
+    /// Loiter radius over the coalition centre, metres.
+    #[serde(default = "default_loiter")]
+    pub loiter_radius_m: f64,
+}
+
+impl Default for LeaderSection {
+    fn default() -> Self {
+        LeaderSection {
+            speed_mps: default_leader_speed(),
+            loiter_radius_m: default_loiter(),
+        }
+    }
+}
+
+fn default_leader_speed() -> f64 {
+    20.0
+}
+fn default_loiter() -> f64 {
+    80.0
+}
+
+/// A named property of the followers, drawn per drone.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PropertySpec {
+    /// Name, with its unit, e.g. `max_altitude_m`.
+    pub name: String,
+    /// Distribution over the fleet.
+    pub range: Uniform,
+    /// Round draws to whole numbers (classes, levels).
+    #[serde(default)]
+    pub integer: bool,
+}
+
+/// How much of an extra resource a follower carries.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ResourceKind {
+    /// Used up by the task (e.g. storage); the amount is drawn from `range`.
+    Consumable,
+    /// Not used up (a sensor): a carrier counts one unit, drawn with `probability`.
+    NonConsumable,
+}
+
+/// A named extra resource of the followers (battery is always present and is
+/// the flight time).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResourceSpec {
+    /// Name, e.g. `thermal_camera`.
+    pub name: String,
+    /// Consumable or not.
+    pub kind: ResourceKind,
+    /// Amount carried, for consumables.
+    #[serde(default)]
+    pub range: Option<Uniform>,
+    /// Chance that a follower carries it, for non-consumables.
+    #[serde(default)]
+    pub probability: Option<f64>,
+}
+
+/// `[followers]`
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FollowerSection {
+    /// Number N of followers.
+    pub count: usize,
+    /// Cruise ground speed, m/s.
+    pub speed_mps: Uniform,
+    /// Flight time on a full battery, seconds (the paper: 10-20 min).
+    pub flight_time_s: Uniform,
+    /// Properties p (each >= 0).
+    #[serde(default)]
+    pub properties: Vec<PropertySpec>,
+    /// Extra resources r besides the battery.
+    #[serde(default)]
+    pub resources: Vec<ResourceSpec>,
+}
+
+/// `[network]`: the swarm radio medium.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NetworkSection {
+    /// One-way latency, milliseconds.
+    #[serde(default = "default_latency")]
+    pub latency_ms: Uniform,
+    /// Probability that a frame is lost, in `[0, 1)`.
+    #[serde(default)]
+    pub loss: f64,
+    /// Probability that a frame arrives twice, in `[0, 1)`.
+    #[serde(default)]
+    pub duplicate: f64,
+    /// Radio range, metres; frames beyond it are not heard. 0 means unlimited.
+    #[serde(default)]
+    pub radio_range_m: f64,
+}
+
+impl Default for NetworkSection {
+    fn default() -> Self {
+        NetworkSection {
+            latency_ms: default_latency(),
+            loss: 0.0,
+            duplicate: 0.0,
+            radio_range_m: 0.0,
+        }
+    }
+}
+
+fn default_latency() -> Uniform {
+    Uniform {
+        min: 5.0,
+        max: 20.0,
+    }
+}
+
+/// `[protocol]`: negotiation timing and precision.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProtocolSection {
+    /// How long a leader collects responses to its proposal, seconds.
+    #[serde(default = "default_response_window")]
+    pub response_window_s: f64,
+    /// How long a follower collects bids before it answers (paper method), seconds.
+    #[serde(default = "default_bid_window")]
+    pub bid_window_s: f64,
+    /// Retransmission timeout of an unanswered request, seconds.
+    #[serde(default = "default_retransmit")]
+    pub retransmit_s: f64,
+    /// Retransmissions before a peer is given up.
+    #[serde(default = "default_retries")]
+    pub max_retries: u32,
+    /// Quiet time after which an auction leader considers prices settled, seconds.
+    #[serde(default = "default_settle")]
+    pub settle_s: f64,
+    /// Final bid increment of the auction, metres (the result is within
+    /// places x epsilon of the optimum).
+    #[serde(default = "default_epsilon")]
+    pub auction_epsilon_m: f64,
+}
+
+impl Default for ProtocolSection {
+    fn default() -> Self {
+        ProtocolSection {
+            response_window_s: default_response_window(),
+            bid_window_s: default_bid_window(),
+            retransmit_s: default_retransmit(),
+            max_retries: default_retries(),
+            settle_s: default_settle(),
+            auction_epsilon_m: default_epsilon(),
+        }
+    }
+}
+
+fn default_response_window() -> f64 {
+    1.0
+}
+fn default_bid_window() -> f64 {
+    0.3
+}
+fn default_retransmit() -> f64 {
+    0.25
+}
+fn default_retries() -> u32 {
+    12
+}
+fn default_settle() -> f64 {
+    2.0
+}
+fn default_epsilon() -> f64 {
+    0.05
+}
+
+impl Mission {
+    /// Read and validate a mission file.
+    pub fn load(path: &Path) -> Result<Mission, MissionError> {
+        let text = std::fs::read_to_string(path).map_err(|source| MissionError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Mission::parse(&text, path)
+    }
+
+    /// Parse and validate mission text; `path` only names the source in errors.
+    pub fn parse(text: &str, path: &Path) -> Result<Mission, MissionError> {
+        let mission: Mission = toml::from_str(text).map_err(|e| {
+            let (line, column) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
+            MissionError::Parse {
+                path: path.to_owned(),
+                line,
+                column,
+                message: e.message().to_owned(),
+            }
+        })?;
+        mission
+            .validate()
+            .map_err(|(field, message)| MissionError::Invalid {
+                path: path.to_owned(),
+                line: locate(text, &field),
+                field,
+                message,
+            })?;
+        Ok(mission)
+    }
+
+    /// Names of the follower properties, in identity-vector order.
+    pub fn property_names(&self) -> Vec<String> {
+        self.followers
+            .properties
+            .iter()
+            .map(|p| p.name.clone())
+            .collect()
+    }
+
+    /// Names of the extra resources, in identity-vector order.
+    pub fn resource_names(&self) -> Vec<String> {
+        self.followers
+            .resources
+            .iter()
+            .map(|r| r.name.clone())
+            .collect()
+    }
+
+    fn validate(&self) -> Result<(), (String, String)> {
+        let bad = |f: &str, m: String| Err((f.to_owned(), m));
+        let m = &self.mission;
+        if !(m.mission_time_s.is_finite() && m.mission_time_s > 0.0) {
+            return bad(
+                "mission.mission_time_s",
+                format!("must be > 0 seconds, got {}", m.mission_time_s),
+            );
+        }
+        if m.runs == 0 {
+            return bad("mission.runs", "must be at least 1".into());
+        }
+        if !(self.field.size_m.is_finite() && self.field.size_m > 0.0) {
+            return bad(
+                "field.size_m",
+                format!("must be > 0 metres, got {}", self.field.size_m),
+            );
+        }
+        let o = &self.field.origin;
+        if !(o.lat.abs() <= 85.0 && o.lon.abs() <= 180.0) {
+            return bad(
+                "field.origin",
+                format!(
+                    "lat must be within +-85 and lon within +-180 degrees, got {}, {}",
+                    o.lat, o.lon
+                ),
+            );
+        }
+        let f = &self.fire;
+        if f.vertices < 5 {
+            return bad(
+                "fire.vertices",
+                format!(
+                    "a non-convex fire needs at least 5 vertices, got {}",
+                    f.vertices
+                ),
+            );
+        }
+        if !(f.mean_radius_m > 0.0 && f.mean_radius_m < self.field.size_m / 2.0) {
+            return bad(
+                "fire.mean_radius_m",
+                format!(
+                    "must be in (0, field.size_m / 2 = {}), got {}",
+                    self.field.size_m / 2.0,
+                    f.mean_radius_m
+                ),
+            );
+        }
+        if !(0.0..=0.9).contains(&f.irregularity) {
+            return bad(
+                "fire.irregularity",
+                format!("must be in [0, 0.9], got {}", f.irregularity),
+            );
+        }
+        let c = &self.coalitions;
+        if c.count == 0 || c.count > 64 {
+            return bad(
+                "coalitions.count",
+                format!("must be 1..=64, got {}", c.count),
+            );
+        }
+        if c.sectors == 0 || c.sectors > 32 {
+            return bad(
+                "coalitions.sectors",
+                format!("must be 1..=32, got {}", c.sectors),
+            );
+        }
+        if !(c.radius_m > 0.0 && c.radius_m.is_finite()) {
+            return bad(
+                "coalitions.radius_m",
+                format!("must be > 0 metres, got {}", c.radius_m),
+            );
+        }
+        if !(0.0..=1.0).contains(&c.min_overlap) {
+            return bad(
+                "coalitions.min_overlap",
+                format!("is a fraction in [0, 1], got {}", c.min_overlap),
+            );
+        }
+        if !(c.orbit_radius_m > 0.0 && c.orbit_radius_m < c.radius_m) {
+            return bad(
+                "coalitions.orbit_radius_m",
+                format!(
+                    "must be in (0, coalitions.radius_m), got {}",
+                    c.orbit_radius_m
+                ),
+            );
+        }
+        let props = self.property_names();
+        let res = self.resource_names();
+        for t in &c.tasks {
+            for (k, v) in &t.properties {
+                if !props.contains(k) {
+                    return bad(
+                        "coalitions.tasks",
+                        format!("property `{k}` is not one of followers.properties {props:?}"),
+                    );
+                }
+                if !(*v >= 0.0) {
+                    return bad(
+                        "coalitions.tasks",
+                        format!("property `{k}` must be >= 0, got {v}"),
+                    );
+                }
+            }
+            for (k, v) in &t.resources {
+                if !res.contains(k) {
+                    return bad(
+                        "coalitions.tasks",
+                        format!("resource `{k}` is not one of followers.resources {res:?}"),
+                    );
+                }
+                if !(*v > 0.0) {
+                    return bad(
+                        "coalitions.tasks",
+                        format!("resource `{k}` must be > 0, got {v}"),
+                    );
+                }
+            }
+        }
+        let l = &self.leaders;
+        if !(l.speed_mps > 0.0) {
+            return bad(
+                "leaders.speed_mps",
+                format!("must be > 0 m/s, got {}", l.speed_mps),
+            );
+        }
+        if !(l.loiter_radius_m > 0.0) {
+            return bad(
+                "leaders.loiter_radius_m",
+                format!("must be > 0 metres, got {}", l.loiter_radius_m),
+            );
+        }
+        let fl = &self.followers;
+        if fl.count == 0 || fl.count > 250 {
+            return bad(
+                "followers.count",
+                format!("must be 1..=250 (MAVLink system ids), got {}", fl.count),
+            );
+        }
+        if fl.count + c.count > 254 {
+            return bad(
+                "followers.count",
+                "followers plus leaders must fit in 254 MAVLink system ids".into(),
+            );
+        }
+        if fl.properties.len() > MAX_PROPERTIES {
+            return bad(
+                "followers.properties",
+                format!(
+                    "at most {MAX_PROPERTIES} properties fit in a swarm message, got {}",
+                    fl.properties.len()
+                ),
+            );
+        }
+        if fl.resources.len() > MAX_RESOURCES {
+            return bad(
+                "followers.resources",
+                format!(
+                    "at most {MAX_RESOURCES} extra resources fit in a swarm message, got {}",
+                    fl.resources.len()
+                ),
+            );
+        }
+        check_range("followers.speed_mps", fl.speed_mps, f64::MIN_POSITIVE)?;
+        check_range(
+            "followers.flight_time_s",
+            fl.flight_time_s,
+            f64::MIN_POSITIVE,
+        )?;
+        for p in &fl.properties {
+            check_range("followers.properties", p.range, 0.0)?;
+        }
+        for r in &fl.resources {
+            match r.kind {
+                ResourceKind::Consumable => match r.range {
+                    Some(u) => check_range("followers.resources", u, 0.0)?,
+                    None => {
+                        return bad(
+                            "followers.resources",
+                            format!("consumable `{}` needs `range`", r.name),
+                        )
+                    }
+                },
+                ResourceKind::NonConsumable => match r.probability {
+                    Some(p) if (0.0..=1.0).contains(&p) => {}
+                    _ => {
+                        return bad(
+                            "followers.resources",
+                            format!("non-consumable `{}` needs `probability` in [0, 1]", r.name),
+                        )
+                    }
+                },
+            }
+        }
+        let n = &self.network;
+        check_range("network.latency_ms", n.latency_ms, 0.0)?;
+        if !(0.0..1.0).contains(&n.loss) {
+            return bad("network.loss", format!("must be in [0, 1), got {}", n.loss));
+        }
+        if !(0.0..1.0).contains(&n.duplicate) {
+            return bad(
+                "network.duplicate",
+                format!("must be in [0, 1), got {}", n.duplicate),
+            );
+        }
+        if !(n.radio_range_m >= 0.0) {
+            return bad(
+                "network.radio_range_m",
+                format!("must be >= 0 (0 = unlimited), got {}", n.radio_range_m),
+            );
+        }
+        let p = &self.protocol;
+        for (name, v) in [
+            ("protocol.response_window_s", p.response_window_s),
+            ("protocol.bid_window_s", p.bid_window_s),
+            ("protocol.retransmit_s", p.retransmit_s),
+            ("protocol.settle_s", p.settle_s),
+            ("protocol.auction_epsilon_m", p.auction_epsilon_m),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return bad(name, format!("must be > 0, got {v}"));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn check_range(field: &str, u: Uniform, lowest: f64) -> Result<(), (String, String)> {
+    if !(u.min.is_finite() && u.max.is_finite() && u.min >= lowest && u.max >= u.min) {
+        return Err((
+            field.to_owned(),
+            format!(
+                "needs finite min <= max with min >= {lowest}, got [{}, {}]",
+                u.min, u.max
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// 1-based line and column of a byte offset.
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.len() - before.rfind('\n').map(|i| i + 1).unwrap_or(0) + 1;
+    (line, column)
+}
+
+/// Line of a dotted field (`table.key`) in the source, 0 when absent.
+fn locate(text: &str, field: &str) -> usize {
+    let (table, key) = field.rsplit_once('.').unwrap_or(("", field));
+    let mut current = String::new();
+    let mut table_line = 0;
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        if let Some(h) = line.strip_prefix('[') {
+            current = h
+                .trim_start_matches('[')
+                .trim_end_matches(']')
+                .trim()
+                .to_owned();
+            if current == table {
+                table_line = i + 1;
+            }
+            continue;
+        }
+        let on_table = current == table || current.starts_with(&format!("{table}."));
+        if on_table {
+            if let Some(rest) = line.strip_prefix(key) {
+                if rest.trim_start().starts_with('=') {
+                    return i + 1;
+                }
+            }
+        }
+    }
+    table_line
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = r#"
+[mission]
+name = "t"
+mission_time_s = 900
+
+[field]
+size_m = 10000
+origin = { lat = 35.2, lon = -111.6 }
+
+[fire]
+mean_radius_m = 2000
+
+[coalitions]
+count = 3
+sectors = 2
+radius_m = 1000
+
+[followers]
+count = 15
+speed_mps = 10
+flight_time_s = [600, 1200]
+"#;
+
+    #[test]
+    fn minimal_mission_loads_with_defaults() {
+        let m = Mission::parse(MINIMAL, Path::new("m.toml")).unwrap();
+        assert_eq!(m.coalitions.min_overlap, 0.8);
+        assert_eq!(
+            m.followers.speed_mps,
+            Uniform {
+                min: 10.0,
+                max: 10.0
+            }
+        );
+        assert_eq!(
+            m.followers.flight_time_s,
+            Uniform {
+                min: 600.0,
+                max: 1200.0
+            }
+        );
+    }
+
+    #[test]
+    fn out_of_range_value_names_field_and_line() {
+        let text = MINIMAL.replace("sectors = 2", "sectors = 0");
+        let e = Mission::parse(&text, Path::new("m.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("m.toml:15: field `coalitions.sectors`"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn syntax_error_names_line_and_column() {
+        let text = MINIMAL.replace("count = 15", "count = = 15");
+        let e = Mission::parse(&text, Path::new("m.toml")).unwrap_err();
+        match e {
+            MissionError::Parse { line, .. } => assert_eq!(line, 19),
+            other => panic!("{other}"),
+        }
+    }
+
+    #[test]
+    fn unknown_field_is_rejected() {
+        let text = MINIMAL.replace("radius_m = 1000", "radius_m = 1000\nradius_km = 1");
+        let e = Mission::parse(&text, Path::new("m.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("radius_km"), "{e}");
+    }
+}

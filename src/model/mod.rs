@@ -1,0 +1,14 @@
+//! The world the algorithms reason about: geometry, the mission file, the fire
+//! zone, the fleet and the random scenario drawn from a mission and a seed.
+
+pub mod fire;
+pub mod fleet;
+pub mod geometry;
+pub mod mission;
+pub mod scenario;
+
+pub use fire::FireZone;
+pub use fleet::{Follower, Identity};
+pub use geometry::{GeoOrigin, Vec2};
+pub use mission::{Mission, MissionError};
+pub use scenario::Scenario;

@@ -1,0 +1,93 @@
+//! One random scenario drawn from a mission and a seed: the fire zone and the
+//! followers on their stand-by pads. Same mission and seed, same scenario.
+
+use rand::{RngExt, SeedableRng};
+use serde::{Deserialize, Serialize};
+
+use super::fire::FireZone;
+use super::fleet::{Follower, Identity};
+use super::geometry::{GeoOrigin, Vec2};
+use super::mission::{Mission, ResourceKind};
+
+/// A drawn scenario.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Scenario {
+    /// Seed it was drawn from.
+    pub seed: u64,
+    /// Side of the field, metres.
+    pub field_m: f64,
+    /// WGS84 origin of the local frame.
+    pub origin: GeoOrigin,
+    /// Observation time each member must spend on station, seconds.
+    pub mission_time_s: f64,
+    /// The fire.
+    pub fire: FireZone,
+    /// The followers.
+    pub followers: Vec<Follower>,
+}
+
+impl Scenario {
+    /// Draw the scenario of `seed`.
+    pub fn generate(mission: &Mission, seed: u64) -> Scenario {
+        let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(seed);
+        let field = mission.field.size_m;
+        let f = &mission.fire;
+        let fire = FireZone::random(&mut rng, field, f.vertices, f.mean_radius_m, f.irregularity);
+        let fl = &mission.followers;
+        let followers = (0..fl.count)
+            .map(|id| {
+                // Values travel as f32 in the swarm messages: draw them at that
+                // precision so that every party computes the same distances.
+                let pos = Vec2::new(
+                    q(rng.random_range(0.0..=field)),
+                    q(rng.random_range(0.0..=field)),
+                );
+                let speed_mps = q(fl.speed_mps.sample(&mut rng));
+                let flight_time_s = q(fl.flight_time_s.sample(&mut rng));
+                let properties = fl
+                    .properties
+                    .iter()
+                    .map(|p| {
+                        let v = p.range.sample(&mut rng);
+                        q(if p.integer { v.round() } else { v })
+                    })
+                    .collect();
+                let resources = fl
+                    .resources
+                    .iter()
+                    .map(|r| match r.kind {
+                        ResourceKind::Consumable => {
+                            q(r.range.map(|u| u.sample(&mut rng)).unwrap_or(0.0))
+                        }
+                        ResourceKind::NonConsumable => {
+                            f64::from(u8::from(rng.random_bool(r.probability.unwrap_or(0.0))))
+                        }
+                    })
+                    .collect();
+                Follower {
+                    id,
+                    pos,
+                    speed_mps,
+                    flight_time_s,
+                    identity: Identity {
+                        properties,
+                        resources,
+                    },
+                }
+            })
+            .collect();
+        Scenario {
+            seed,
+            field_m: field,
+            origin: mission.field.origin,
+            mission_time_s: mission.mission.mission_time_s,
+            fire,
+            followers,
+        }
+    }
+}
+
+/// Round to the nearest f32, the precision of the swarm messages.
+fn q(x: f64) -> f64 {
+    x as f32 as f64
+}

@@ -1,0 +1,3 @@
+//! Pictures (PNG and SVG), GeoJSON and JSON results.
+
+pub mod fig4;
