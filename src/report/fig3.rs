@@ -1,0 +1,178 @@
+//! The paper's Fig. 3: one scenario, one panel per method side by side: the
+//! fire zone (dashed), the leaders and their coalition zones cut into sectors,
+//! the sector points, eligible followers as green circles and the rest as red
+//! stars, and a line from each member to its sector point.
+
+use std::path::Path;
+
+use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
+use plotters::prelude::*;
+
+use super::{register_fonts, DrawError};
+use crate::coalition::evaluate::MethodRecord;
+use crate::coalition::{Instance, Method};
+use crate::model::geometry::from_bearing;
+use crate::model::Vec2;
+
+const PANEL: u32 = 640;
+
+/// Write `<base>.png` and `<base>.svg`.
+pub fn draw(
+    inst: &Instance,
+    panels: &[(Method, &MethodRecord)],
+    base: &Path,
+) -> Result<(), DrawError> {
+    register_fonts();
+    let size = (PANEL * panels.len().max(1) as u32, PANEL + 40);
+    let png = base.with_extension("png");
+    {
+        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        render(&root, inst, panels).map_err(|e| DrawError::at(&png, e))?;
+        root.present().map_err(|e| DrawError::at(&png, e))?;
+    }
+    let svg = base.with_extension("svg");
+    {
+        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        render(&root, inst, panels).map_err(|e| DrawError::at(&svg, e))?;
+        root.present().map_err(|e| DrawError::at(&svg, e))?;
+    }
+    Ok(())
+}
+
+type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+fn render<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    inst: &Instance,
+    panels: &[(Method, &MethodRecord)],
+) -> DrawResult<DB> {
+    root.fill(&WHITE)?;
+    let areas = root.split_evenly((1, panels.len().max(1)));
+    let field = inst.scenario.field_m;
+    let km = |p: Vec2| (p.x / 1000.0, p.y / 1000.0);
+    let best = panels
+        .iter()
+        .find(|(m, _)| *m == Method::Centralized)
+        .map(|(_, r)| r.total_distance_m);
+    for (area, (method, rec)) in areas.iter().zip(panels) {
+        let gap = best
+            .filter(|b| *b > 0.0)
+            .map(|b| (rec.total_distance_m - b) / b * 100.0)
+            .unwrap_or(0.0);
+        let title = format!(
+            "{}: {} filled, {:.1} km (+{:.2} %)",
+            method.name(),
+            rec.filled,
+            rec.total_distance_m / 1000.0,
+            gap
+        );
+        let mut chart = ChartBuilder::on(area)
+            .caption(title, ("sans-serif", 18))
+            .margin(12)
+            .x_label_area_size(32)
+            .y_label_area_size(40)
+            .build_cartesian_2d(0.0..field / 1000.0, 0.0..field / 1000.0)?;
+        chart
+            .configure_mesh()
+            .x_desc("east (km)")
+            .y_desc("north (km)")
+            .light_line_style(WHITE.mix(0.0))
+            .draw()?;
+        let fire: Vec<(f64, f64)> = inst.scenario.fire.vertices.iter().map(|v| km(*v)).collect();
+        chart.draw_series(std::iter::once(Polygon::new(
+            fire.clone(),
+            RGBColor(255, 140, 0).mix(0.25),
+        )))?;
+        let mut ring = fire.clone();
+        ring.push(fire[0]);
+        chart.draw_series(std::iter::once(DashedPathElement::new(
+            ring,
+            6,
+            4,
+            RGBColor(200, 60, 0).stroke_width(2),
+        )))?;
+        for c in &inst.coalitions {
+            let circle: Vec<(f64, f64)> = (0..=96)
+                .map(|i| {
+                    km(c.centre
+                        + from_bearing(i as f64 / 96.0 * std::f64::consts::TAU) * c.radius_m)
+                })
+                .collect();
+            chart.draw_series(std::iter::once(PathElement::new(
+                circle,
+                BLUE.stroke_width(1),
+            )))?;
+            let s = c.sectors.len();
+            if s > 1 {
+                for k in 0..s {
+                    let edge = c.centre
+                        + from_bearing(k as f64 / s as f64 * std::f64::consts::TAU) * c.radius_m;
+                    chart.draw_series(std::iter::once(PathElement::new(
+                        vec![km(c.centre), km(edge)],
+                        BLUE.mix(0.5),
+                    )))?;
+                }
+            }
+            chart.draw_series(std::iter::once(TriangleMarker::new(
+                km(c.centre),
+                8,
+                BLACK.filled(),
+            )))?;
+            chart.draw_series(std::iter::once(Text::new(
+                format!("L{}", c.id + 1),
+                km(c.centre + Vec2::new(60.0, 60.0)),
+                ("sans-serif", 14),
+            )))?;
+            for sp in &c.sectors {
+                chart.draw_series(std::iter::once(Circle::new(km(sp.pos), 3, BLUE.filled())))?;
+                chart.draw_series(std::iter::once(Text::new(
+                    format!("S{}{}", c.id + 1, sp.sector + 1),
+                    km(sp.pos + Vec2::new(40.0, -120.0)),
+                    ("sans-serif", 11),
+                )))?;
+            }
+        }
+        for a in &rec.assignment {
+            let from = inst.followers()[a.drone].pos;
+            let to = inst.coalitions[a.coalition].sectors[a.sector].pos;
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![km(from), km(to)],
+                RGBColor(30, 90, 200).stroke_width(2),
+            )))?;
+        }
+        for f in inst.followers() {
+            if inst.eligible_anywhere(f.id) {
+                chart.draw_series(std::iter::once(Circle::new(
+                    km(f.pos),
+                    4,
+                    RGBColor(0, 160, 0).filled(),
+                )))?;
+            } else {
+                chart.draw_series(std::iter::once(
+                    EmptyElement::at(km(f.pos)) + Polygon::new(star(6.0), RED.filled()),
+                ))?;
+            }
+            chart.draw_series(std::iter::once(Text::new(
+                format!("U{}", f.id + 1),
+                km(f.pos + Vec2::new(60.0, 40.0)),
+                ("sans-serif", 10),
+            )))?;
+        }
+    }
+    Ok(())
+}
+
+/// A five-pointed star around the origin, in pixels.
+fn star(r: f64) -> Vec<(i32, i32)> {
+    (0..10)
+        .map(|i| {
+            let rad = if i % 2 == 0 { r } else { r * 0.45 };
+            let a = i as f64 * std::f64::consts::PI / 5.0;
+            (
+                (rad * a.sin()).round() as i32,
+                (-rad * a.cos()).round() as i32,
+            )
+        })
+        .collect()
+}

@@ -1,0 +1,73 @@
+//! GeoJSON of a planned scenario: fire zone, coalition zones, sector points,
+//! leaders, followers and each method's assignment lines, in WGS84.
+
+use serde_json::{json, Value};
+
+use crate::coalition::evaluate::MethodRecord;
+use crate::coalition::{Instance, Method};
+use crate::model::geometry::from_bearing;
+use crate::model::Vec2;
+
+/// The FeatureCollection.
+pub fn plan(inst: &Instance, methods: &[(Method, &MethodRecord)]) -> Value {
+    let o = inst.scenario.origin;
+    let ll = |p: Vec2| {
+        let (lat, lon) = o.to_wgs84(p);
+        json!([lon, lat])
+    };
+    let ring = |pts: Vec<Vec2>| {
+        let mut r: Vec<Value> = pts.iter().map(|p| ll(*p)).collect();
+        if let Some(first) = r.first().cloned() {
+            r.push(first);
+        }
+        r
+    };
+    let mut features = vec![json!({
+        "type": "Feature",
+        "properties": { "kind": "fire", "area_m2": inst.scenario.fire.area_m2() },
+        "geometry": { "type": "Polygon", "coordinates": [ring(inst.scenario.fire.vertices.clone())] }
+    })];
+    for c in &inst.coalitions {
+        let circle: Vec<Vec2> = (0..96)
+            .map(|i| {
+                c.centre + from_bearing(-(i as f64) / 96.0 * std::f64::consts::TAU) * c.radius_m
+            })
+            .collect();
+        features.push(json!({
+            "type": "Feature",
+            "properties": { "kind": "coalition_zone", "coalition": c.id, "radius_m": c.radius_m, "overlap": c.overlap },
+            "geometry": { "type": "Polygon", "coordinates": [ring(circle)] }
+        }));
+        features.push(json!({
+            "type": "Feature",
+            "properties": { "kind": "leader", "coalition": c.id },
+            "geometry": { "type": "Point", "coordinates": ll(c.centre) }
+        }));
+        for s in &c.sectors {
+            features.push(json!({
+                "type": "Feature",
+                "properties": { "kind": "sector_point", "coalition": c.id, "sector": s.sector, "orbit_radius_m": inst.orbit_radius_m, "orbit": "clockwise" },
+                "geometry": { "type": "Point", "coordinates": ll(s.pos) }
+            }));
+        }
+    }
+    for f in inst.followers() {
+        features.push(json!({
+            "type": "Feature",
+            "properties": { "kind": "follower", "drone": f.id, "eligible": inst.eligible_anywhere(f.id), "speed_mps": f.speed_mps, "flight_time_s": f.flight_time_s, "properties": f.identity.properties },
+            "geometry": { "type": "Point", "coordinates": ll(f.pos) }
+        }));
+    }
+    for (m, rec) in methods {
+        for a in &rec.assignment {
+            let from = inst.followers()[a.drone].pos;
+            let to = inst.coalitions[a.coalition].sectors[a.sector].pos;
+            features.push(json!({
+                "type": "Feature",
+                "properties": { "kind": "assignment", "method": m.name(), "coalition": a.coalition, "sector": a.sector, "drone": a.drone, "distance_m": (to - from).norm() },
+                "geometry": { "type": "LineString", "coordinates": [ll(from), ll(to)] }
+            }));
+        }
+    }
+    json!({ "type": "FeatureCollection", "features": features })
+}
