@@ -1,0 +1,236 @@
+//! The `firewatch` commands as a user runs them, checked on what they write.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use serde_json::Value;
+
+fn firewatch() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_firewatch"))
+}
+
+fn mission(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("mission_configs")
+        .join(name)
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn montecarlo(out: &Path, extra: &[&str]) -> Value {
+    let status = firewatch()
+        .arg("montecarlo")
+        .arg(mission("paper_fig4.toml"))
+        .arg("--out")
+        .arg(out)
+        .args(extra)
+        .status()
+        .expect("run firewatch");
+    assert!(status.success(), "montecarlo failed: {status}");
+    let text =
+        std::fs::read_to_string(out.join("montecarlo.json")).expect("montecarlo.json written");
+    serde_json::from_str(&text).expect("montecarlo.json parses")
+}
+
+fn method<'a>(summary: &'a Value, name: &str) -> &'a Value {
+    summary["methods"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["method"] == name)
+        .unwrap()
+}
+
+/// The Fig. 4 claims of the coalition engine, on the paper's 100 scenarios.
+fn check_fig4(v: &Value) {
+    let scenarios = v["scenarios"].as_array().unwrap();
+    assert_eq!(scenarios.len(), 100);
+    for s in scenarios {
+        let c = &s["methods"]["centralized"];
+        let a = &s["methods"]["auction"];
+        assert_eq!(
+            s["centralized_verified"], true,
+            "seed {}: assignment solver and MILP disagree",
+            s["seed"]
+        );
+        assert_eq!(
+            a["filled"], c["filled"],
+            "seed {}: auction filled a different number of places",
+            s["seed"]
+        );
+        assert_eq!(a["leader_to_leader_messages"], 0);
+        assert_eq!(s["methods"]["paper"]["leader_to_leader_messages"], 0);
+        // Nobody beats the optimum.
+        for m in ["paper", "auction"] {
+            let d = s["methods"][m]["total_distance_m"].as_f64().unwrap();
+            let filled = s["methods"][m]["filled"].as_u64().unwrap();
+            let best = c["total_distance_m"].as_f64().unwrap();
+            assert!(
+                filled < c["filled"].as_u64().unwrap() || d >= best - 1e-6,
+                "seed {}: {m} beat the optimum",
+                s["seed"]
+            );
+        }
+    }
+    let auction = method(&v["summary"], "auction");
+    assert!(
+        auction["mean_gap_pct"].as_f64().unwrap() <= 0.1,
+        "{auction}"
+    );
+    assert!(
+        auction["worst_gap_pct"].as_f64().unwrap() <= 1.0,
+        "{auction}"
+    );
+    assert_eq!(auction["same_filled_scenarios"], 100);
+    let paper = method(&v["summary"], "paper");
+    assert!(paper["gap_of_means_pct"].as_f64().is_some());
+}
+
+#[test]
+fn montecarlo_fig4_auction_matches_the_optimum() {
+    let out = scratch("mc");
+    let v = montecarlo(&out, &[]);
+    check_fig4(&v);
+    for f in ["fig4.png", "fig4.svg"] {
+        assert!(
+            std::fs::metadata(out.join(f)).unwrap().len() > 1000,
+            "{f} is empty"
+        );
+    }
+}
+
+#[test]
+fn montecarlo_fig4_auction_holds_with_20_percent_loss() {
+    let v = montecarlo(&scratch("mc-loss"), &["--loss", "0.2"]);
+    assert_eq!(v["network_loss"], 0.2);
+    check_fig4(&v);
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let one = montecarlo(
+        &scratch("mc-t1"),
+        &["--runs", "12", "--threads", "1", "--loss", "0.1"],
+    );
+    let two = montecarlo(
+        &scratch("mc-t2"),
+        &["--runs", "12", "--threads", "2", "--loss", "0.1"],
+    );
+    assert_eq!(one["scenarios"], two["scenarios"]);
+}
+
+#[test]
+fn plan_writes_picture_json_and_geojson() {
+    let out = scratch("plan");
+    let o = firewatch()
+        .arg("plan")
+        .arg(mission("paper_fig3.toml"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        table.contains("centralized") && table.contains("auction") && table.contains("paper"),
+        "{table}"
+    );
+    let plan: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+    let s = &plan["scenario"];
+    assert_eq!(s["drones"].as_array().unwrap().len(), 24);
+    assert_eq!(s["coalitions"].as_array().unwrap().len(), 3);
+    assert!(s["coalitions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|c| c["slots"].as_array().unwrap().len() == 3));
+    // Some followers fail the property check (red stars in the picture).
+    assert!(s["drones"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|d| d["eligible"] == false));
+    let geo: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("plan.geojson")).unwrap()).unwrap();
+    let kinds: Vec<&str> = geo["features"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["properties"]["kind"].as_str().unwrap())
+        .collect();
+    for k in [
+        "fire",
+        "coalition_zone",
+        "leader",
+        "sector_point",
+        "follower",
+        "assignment",
+    ] {
+        assert!(kinds.contains(&k), "no {k} in the GeoJSON");
+    }
+    // Coordinates are WGS84 near the mission's origin.
+    let lon = geo["features"][0]["geometry"]["coordinates"][0][0][0]
+        .as_f64()
+        .unwrap();
+    assert!((-111.8..-111.6).contains(&lon), "{lon}");
+    for f in ["plan.png", "plan.svg"] {
+        assert!(std::fs::metadata(out.join(f)).unwrap().len() > 1000);
+    }
+}
+
+#[test]
+fn a_bad_mission_exits_2_naming_file_line_and_field() {
+    let dir = scratch("bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(mission("paper_fig4.toml"))
+        .unwrap()
+        .replace("sectors = 2", "sectors = 0");
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, text).unwrap();
+    let o = firewatch()
+        .arg("plan")
+        .arg(&bad)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("bad.toml:") && err.contains("coalitions.sectors"),
+        "{err}"
+    );
+    let line: usize = err
+        .split("bad.toml:")
+        .nth(1)
+        .unwrap()
+        .split(':')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(
+        std::fs::read_to_string(&bad)
+            .unwrap()
+            .lines()
+            .nth(line - 1)
+            .unwrap()
+            .trim(),
+        "sectors = 0"
+    );
+}
+
+#[test]
+fn a_missing_mission_exits_2() {
+    let o = firewatch()
+        .args(["montecarlo", "no/such/mission.toml"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no/such/mission.toml"));
+}

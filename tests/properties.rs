@@ -1,0 +1,218 @@
+//! Invariants of every allocation method on small random instances, against
+//! a brute force over every partial assignment.
+
+use firewatch::coalition::evaluate::{evaluate, EvalOptions};
+use firewatch::coalition::placement::Placement;
+use firewatch::coalition::protocol::network::LinkModel;
+use firewatch::coalition::protocol::Timing;
+use firewatch::coalition::sectors::sector_points;
+use firewatch::coalition::value::{Requirement, Score};
+use firewatch::coalition::{centralized, Assigned, Assignment, Coalition, Instance};
+use firewatch::model::mission::{ProtocolSection, Uniform};
+use firewatch::model::{FireZone, Follower, GeoOrigin, Identity, Scenario, Vec2};
+use proptest::prelude::*;
+
+const FIELD: f64 = 4_000.0;
+
+#[derive(Debug, Clone)]
+struct Small {
+    coalitions: Vec<(f64, f64)>,
+    sectors: usize,
+    followers: Vec<(f64, f64, f64, f64)>,
+    need: f64,
+}
+
+fn small() -> impl Strategy<Value = Small> {
+    (1usize..=2, 1usize..=3, 1usize..=6).prop_flat_map(|(c, s, n)| {
+        (
+            prop::collection::vec((0.0..FIELD, 0.0..FIELD), c),
+            Just(s),
+            prop::collection::vec((0.0..FIELD, 0.0..FIELD, 400.0..1200.0f64, 0.0..3.0f64), n),
+            0.0..2.0f64,
+        )
+            .prop_map(|(coalitions, sectors, followers, need)| Small {
+                coalitions,
+                sectors,
+                followers,
+                need,
+            })
+    })
+}
+
+fn instance(s: &Small) -> Instance {
+    let q = |x: f64| x as f32 as f64;
+    let followers = s
+        .followers
+        .iter()
+        .enumerate()
+        .map(|(id, (x, y, ft, class))| Follower {
+            id,
+            pos: Vec2::new(q(*x), q(*y)),
+            speed_mps: 10.0,
+            flight_time_s: q(*ft),
+            identity: Identity {
+                properties: vec![class.round()],
+                resources: vec![],
+            },
+        })
+        .collect();
+    let requirement = Requirement {
+        properties: vec![s.need.round()],
+        resources: vec![],
+        mission_time_s: 300.0,
+    };
+    let coalitions: Vec<Coalition> = s
+        .coalitions
+        .iter()
+        .enumerate()
+        .map(|(id, (x, y))| {
+            let centre = Vec2::new(*x, *y);
+            Coalition {
+                id,
+                centre,
+                radius_m: 300.0,
+                overlap: 1.0,
+                priority: 50 + id as u8,
+                requirement: requirement.clone(),
+                sectors: sector_points(centre, 300.0, s.sectors),
+            }
+        })
+        .collect();
+    let placement = Placement {
+        centres: coalitions.iter().map(|c| c.centre).collect(),
+        overlaps: vec![1.0; coalitions.len()],
+        min_separation_m: 0.0,
+        target: 0.8,
+        moves: 0,
+    };
+    let fire = FireZone {
+        vertices: vec![
+            Vec2::new(0.0, 0.0),
+            Vec2::new(FIELD, 0.0),
+            Vec2::new(FIELD, FIELD),
+            Vec2::new(0.0, FIELD),
+        ],
+    };
+    let scenario = Scenario {
+        seed: 0,
+        field_m: FIELD,
+        origin: GeoOrigin {
+            lat: 35.0,
+            lon: -111.0,
+            alt_m: 0.0,
+        },
+        mission_time_s: 300.0,
+        fire,
+        followers,
+    };
+    Instance {
+        scenario,
+        coalitions,
+        placement,
+        orbit_radius_m: 20.0,
+    }
+}
+
+/// The lexicographic optimum by trying every partial assignment.
+fn brute_force(inst: &Instance) -> Score {
+    let places = inst.places();
+    let n = inst.followers().len();
+    let mut best: Option<Score> = None;
+    let mut current = Vec::new();
+    fn go(
+        inst: &Instance,
+        p: usize,
+        used: &mut Vec<bool>,
+        current: &mut Vec<Assigned>,
+        best: &mut Option<Score>,
+        n: usize,
+    ) {
+        let places = inst.places();
+        if p == places.len() {
+            let s = Assignment::new(current.clone()).score(inst);
+            if best.as_ref().is_none_or(|b| !b.at_least(&s, 1e-9)) {
+                *best = Some(s);
+            }
+            return;
+        }
+        go(inst, p + 1, used, current, best, n);
+        for j in 0..n {
+            if !used[j] && inst.eligible(j, places[p].coalition) {
+                used[j] = true;
+                current.push(Assigned {
+                    coalition: places[p].coalition,
+                    sector: places[p].sector,
+                    drone: j,
+                });
+                go(inst, p + 1, used, current, best, n);
+                current.pop();
+                used[j] = false;
+            }
+        }
+    }
+    let _ = places;
+    go(inst, 0, &mut vec![false; n], &mut current, &mut best, n);
+    best.expect("the empty assignment always exists")
+}
+
+fn options(loss: f64) -> EvalOptions {
+    EvalOptions {
+        link: LinkModel {
+            latency_ms: Uniform {
+                min: 5.0,
+                max: 20.0,
+            },
+            loss,
+            duplicate: 0.1,
+            range_m: None,
+        },
+        timing: Timing::from_section(&ProtocolSection::default()),
+        verify: true,
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, .. ProptestConfig::default() })]
+
+    #[test]
+    fn centralized_equals_brute_force(s in small()) {
+        let inst = instance(&s);
+        let best = brute_force(&inst);
+        for a in [centralized::solve_lsap(&inst).unwrap(), centralized::solve_milp(&inst).unwrap()] {
+            a.validate(&inst).unwrap();
+            let got = a.score(&inst);
+            prop_assert_eq!(got.filled, best.filled);
+            prop_assert!((got.distance_m - best.distance_m).abs() < 1e-6, "{:?} vs {:?}", got, best);
+        }
+    }
+
+    #[test]
+    fn distributed_methods_are_valid_and_never_beat_the_optimum(s in small(), loss in 0.0..0.3f64) {
+        let inst = instance(&s);
+        let best = brute_force(&inst);
+        // evaluate() validates every method's result: each follower in at most
+        // one place, each place filled at most once, every member feasible.
+        let rec = evaluate(&inst, &options(loss)).unwrap();
+        for m in [&rec.methods.paper, &rec.methods.auction] {
+            prop_assert_eq!(m.leader_to_leader_messages, 0);
+            let score = Score { filled: m.filled, resource_value: 0.0, distance_m: m.total_distance_m };
+            prop_assert!(best.at_least(&score, 1e-6), "{:?} beat the optimum {:?}", score, best);
+            let mut drones: Vec<usize> = m.assignment.iter().map(|a| a.drone).collect();
+            drones.sort();
+            drones.dedup();
+            prop_assert_eq!(drones.len(), m.assignment.len());
+            prop_assert!(m.completed);
+        }
+    }
+
+    #[test]
+    fn auction_without_loss_is_within_places_times_epsilon(s in small()) {
+        let inst = instance(&s);
+        let best = brute_force(&inst);
+        let rec = evaluate(&inst, &options(0.0)).unwrap();
+        let a = &rec.methods.auction;
+        let eps = ProtocolSection::default().auction_epsilon_m;
+        prop_assert_eq!(a.filled, best.filled);
+        prop_assert!(a.total_distance_m <= best.distance_m + inst.places().len() as f64 * eps + 1e-6);
+    }
+}
