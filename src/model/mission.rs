@@ -545,7 +545,7 @@ impl Mission {
                         format!("property `{k}` is not one of followers.properties {props:?}"),
                     );
                 }
-                if !(*v >= 0.0) {
+                if v.is_nan() || *v < 0.0 {
                     return bad(
                         "coalitions.tasks",
                         format!("property `{k}` must be >= 0, got {v}"),
@@ -559,7 +559,7 @@ impl Mission {
                         format!("resource `{k}` is not one of followers.resources {res:?}"),
                     );
                 }
-                if !(*v > 0.0) {
+                if v.is_nan() || *v <= 0.0 {
                     return bad(
                         "coalitions.tasks",
                         format!("resource `{k}` must be > 0, got {v}"),
@@ -568,13 +568,13 @@ impl Mission {
             }
         }
         let l = &self.leaders;
-        if !(l.speed_mps > 0.0) {
+        if l.speed_mps.is_nan() || l.speed_mps <= 0.0 {
             return bad(
                 "leaders.speed_mps",
                 format!("must be > 0 m/s, got {}", l.speed_mps),
             );
         }
-        if !(l.loiter_radius_m > 0.0) {
+        if l.loiter_radius_m.is_nan() || l.loiter_radius_m <= 0.0 {
             return bad(
                 "leaders.loiter_radius_m",
                 format!("must be > 0 metres, got {}", l.loiter_radius_m),
@@ -653,7 +653,7 @@ impl Mission {
                 format!("must be in [0, 1), got {}", n.duplicate),
             );
         }
-        if !(n.radio_range_m >= 0.0) {
+        if n.radio_range_m.is_nan() || n.radio_range_m < 0.0 {
             return bad(
                 "network.radio_range_m",
                 format!("must be >= 0 (0 = unlimited), got {}", n.radio_range_m),

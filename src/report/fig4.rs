@@ -12,11 +12,21 @@ use super::{register_fonts, DrawError};
 use crate::coalition::evaluate::ScenarioRecord;
 use crate::coalition::Method;
 
-/// Mean and standard deviation of the member distance at each position, per method.
-pub fn position_stats(
-    records: &[ScenarioRecord],
-    method: Method,
-) -> Vec<(String, f64, f64, usize)> {
+/// Member distance at one sector position over the scenarios that filled it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PositionStat {
+    /// `S<coalition><sector>`, 1-based as in the paper.
+    pub label: String,
+    /// Mean, metres.
+    pub mean_m: f64,
+    /// Standard deviation, metres.
+    pub sd_m: f64,
+    /// Scenarios that filled the position.
+    pub n: usize,
+}
+
+/// Mean and standard deviation of the member distance at each position.
+pub fn position_stats(records: &[ScenarioRecord], method: Method) -> Vec<PositionStat> {
     let Some(first) = records.first() else {
         return Vec::new();
     };
@@ -40,12 +50,12 @@ pub fn position_stats(
             let n = ds.len();
             let mean = ds.iter().sum::<f64>() / n.max(1) as f64;
             let var = ds.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / n.max(1) as f64;
-            out.push((
-                format!("S{}{}", c.id + 1, slot.sector + 1),
-                mean,
-                var.sqrt(),
+            out.push(PositionStat {
+                label: format!("S{}{}", c.id + 1, slot.sector + 1),
+                mean_m: mean,
+                sd_m: var.sqrt(),
                 n,
-            ));
+            });
         }
     }
     out
@@ -83,19 +93,19 @@ fn render<DB: DrawingBackend>(
     methods: &[Method],
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     root.fill(&WHITE)?;
-    let stats: Vec<(Method, Vec<(String, f64, f64, usize)>)> = methods
+    let stats: Vec<(Method, Vec<PositionStat>)> = methods
         .iter()
         .map(|m| (*m, position_stats(records, *m)))
         .collect();
     let positions = stats.first().map(|s| s.1.len()).unwrap_or(0);
     let top = stats
         .iter()
-        .flat_map(|(_, v)| v.iter().map(|p| (p.1 + p.2) / 1000.0))
+        .flat_map(|(_, v)| v.iter().map(|p| (p.mean_m + p.sd_m) / 1000.0))
         .fold(1.0, f64::max)
         * 1.15;
     let labels: Vec<String> = stats
         .first()
-        .map(|s| s.1.iter().map(|p| p.0.clone()).collect())
+        .map(|s| s.1.iter().map(|p| p.label.clone()).collect())
         .unwrap_or_default();
     let mut chart = ChartBuilder::on(root)
         .caption(
@@ -128,7 +138,7 @@ fn render<DB: DrawingBackend>(
             .draw_series(v.iter().enumerate().map(|(i, p)| {
                 let x = i as f64 + offset;
                 Rectangle::new(
-                    [(x - width / 2.0, 0.0), (x + width / 2.0, p.1 / 1000.0)],
+                    [(x - width / 2.0, 0.0), (x + width / 2.0, p.mean_m / 1000.0)],
                     c.filled(),
                 )
             }))?
@@ -138,9 +148,9 @@ fn render<DB: DrawingBackend>(
             let x = i as f64 + offset;
             ErrorBar::new_vertical(
                 x,
-                ((p.1 - p.2) / 1000.0).max(0.0),
-                p.1 / 1000.0,
-                (p.1 + p.2) / 1000.0,
+                ((p.mean_m - p.sd_m) / 1000.0).max(0.0),
+                p.mean_m / 1000.0,
+                (p.mean_m + p.sd_m) / 1000.0,
                 BLACK.stroke_width(1),
                 6,
             )
