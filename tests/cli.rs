@@ -234,3 +234,40 @@ fn a_missing_mission_exits_2() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no/such/mission.toml"));
 }
+
+#[test]
+fn an_impossible_mission_writes_results_then_exits_2_listing_empty_places() {
+    let dir = scratch("impossible");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(mission("paper_fig3.toml"))
+        .unwrap()
+        .replace("count = 24", "count = 5");
+    let bad = dir.join("few.toml");
+    std::fs::write(&bad, text).unwrap();
+    let out = dir.join("out");
+    let o = firewatch()
+        .arg("plan")
+        .arg(&bad)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("places stay empty")
+            && err.contains("5 followers for 9 places")
+            && err.contains("S"),
+        "{err}"
+    );
+    // What could be computed was written.
+    let plan: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+    assert!(
+        plan["scenario"]["methods"]["centralized"]["filled"]
+            .as_u64()
+            .unwrap()
+            <= 5
+    );
+    assert!(out.join("plan.png").exists());
+}

@@ -85,6 +85,9 @@ enum CliError {
     /// Bad command-line value.
     #[error("{0}")]
     Usage(String),
+    /// The mission cannot be flown as asked (results were still written).
+    #[error("{0}")]
+    Impossible(String),
     /// Anything else (IO while writing results, solver failure).
     #[error(transparent)]
     Other(#[from] anyhow::Error),
@@ -106,7 +109,7 @@ pub fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e @ (CliError::Mission(_) | CliError::Usage(_))) => {
+        Err(e @ (CliError::Mission(_) | CliError::Usage(_) | CliError::Impossible(_))) => {
             eprintln!("error: {e}");
             ExitCode::from(2)
         }

@@ -100,6 +100,14 @@ pub(super) fn run(a: MonteCarloArgs) -> Result<(), CliError> {
         out.join("fig4").display(),
         out.join("fig4").display()
     );
+    let places = mission.coalitions.count * mission.coalitions.sectors;
+    if mission.followers.count < places {
+        return Err(CliError::Impossible(format!(
+            "the mission has {} followers for {places} places (followers.count): {} places stayed empty over the runs",
+            mission.followers.count,
+            summary.get(Method::Centralized).empty_places
+        )));
+    }
     Ok(())
 }
 

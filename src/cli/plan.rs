@@ -123,5 +123,45 @@ pub(super) fn run(a: PlanArgs) -> Result<(), CliError> {
         out.join("plan").display(),
         out.join("plan").display()
     );
-    Ok(())
+    match uncovered(&inst, &rec) {
+        Some(why) => Err(CliError::Impossible(why)),
+        None => Ok(()),
+    }
+}
+
+/// What keeps even the optimum from filling every place, if anything.
+fn uncovered(inst: &Instance, rec: &ScenarioRecord) -> Option<String> {
+    let best = &rec.methods.centralized;
+    let places = inst.places();
+    if best.filled == places.len() {
+        return None;
+    }
+    let empty: Vec<String> = places
+        .iter()
+        .filter(|p| {
+            !best
+                .assignment
+                .iter()
+                .any(|a| a.coalition == p.coalition && a.sector == p.sector)
+        })
+        .map(|p| format!("S{}{}", p.coalition + 1, p.sector + 1))
+        .collect();
+    let n = inst.followers().len();
+    let eligible = rec.drones.iter().filter(|d| d.eligible).count();
+    let reason = if n < places.len() {
+        format!(
+            "the mission has {n} followers for {} places (followers.count)",
+            places.len()
+        )
+    } else if eligible == 0 {
+        "no follower is eligible: none meets the tasks' properties and can reach a coalition with the mission time left (coalitions.tasks, followers.flight_time_s, mission.mission_time_s)".to_owned()
+    } else {
+        format!("only {eligible} of {n} followers are eligible and they cannot reach the rest (coalitions.tasks, followers.flight_time_s, mission.mission_time_s)")
+    };
+    Some(format!(
+        "{} of {} places stay empty even in the optimum ({}): {reason}",
+        empty.len(),
+        places.len(),
+        empty.join(", ")
+    ))
 }

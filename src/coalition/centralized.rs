@@ -53,8 +53,10 @@ pub fn solve(inst: &Instance) -> Result<Assignment, CentralizedError> {
     }
 }
 
-/// Exact optimum of the separable objective by linear assignment.
-pub fn solve_lsap(inst: &Instance) -> Result<Assignment, CentralizedError> {
+/// The matrix the assignment solver gets: one row per place, one column per
+/// follower (its distance, or a forbidding cost when infeasible) and one
+/// "empty" column per place. Returns (rows, columns, row-major costs).
+pub fn lsap_matrix(inst: &Instance) -> (usize, usize, Vec<f64>) {
     let places = inst.places();
     let n = inst.followers().len();
     let m = places.len();
@@ -68,6 +70,14 @@ pub fn solve_lsap(inst: &Instance) -> Result<Assignment, CentralizedError> {
         }
         cost[p * cols + n + p] = EMPTY_COST;
     }
+    (m, cols, cost)
+}
+
+/// Exact optimum of the separable objective by linear assignment.
+pub fn solve_lsap(inst: &Instance) -> Result<Assignment, CentralizedError> {
+    let places = inst.places();
+    let n = inst.followers().len();
+    let (m, cols, cost) = lsap_matrix(inst);
     let (rows, assigned_cols) =
         lsap::solve(m, cols, &cost, false).map_err(|e| CentralizedError::Assignment {
             rows: m,
@@ -77,7 +87,6 @@ pub fn solve_lsap(inst: &Instance) -> Result<Assignment, CentralizedError> {
     let mut out = Vec::new();
     for (p, j) in rows.into_iter().zip(assigned_cols) {
         if j < n {
-            debug_assert!(cost[p * cols + j] < EMPTY_COST);
             out.push(Assigned {
                 coalition: places[p].coalition,
                 sector: places[p].sector,

@@ -10,7 +10,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::model::mission::{Mission, ResourceKind};
+use crate::model::mission::Mission;
 use crate::model::{Follower, Vec2};
 
 /// Penalty of an insufficient resource (`gamma(x) = -L` for `x < 1`).
@@ -108,11 +108,6 @@ impl Requirement {
             })
             .sum()
     }
-}
-
-/// Names the kinds of resource for reports.
-pub fn resource_kinds(mission: &Mission) -> Vec<ResourceKind> {
-    mission.followers.resources.iter().map(|r| r.kind).collect()
 }
 
 /// The lexicographic objective of an allocation (larger is better).

@@ -163,31 +163,6 @@ pub enum Message {
     AssignAck(AssignAck),
 }
 
-impl Message {
-    /// True for the messages a leader sends.
-    pub fn from_leader(&self) -> bool {
-        matches!(
-            self,
-            Message::Proposal(_) | Message::Bid(_) | Message::OutbidAck(_) | Message::Assign(_)
-        )
-    }
-
-    /// The sender's node address.
-    pub fn sender(&self) -> super::Addr {
-        use super::Addr;
-        match self {
-            Message::Proposal(m) => Addr::Leader(m.leader),
-            Message::Bid(m) => Addr::Leader(m.leader),
-            Message::Assign(m) => Addr::Leader(m.leader),
-            Message::OutbidAck(m) => Addr::Leader(m.leader),
-            Message::Response(m) => Addr::Follower(m.follower),
-            Message::Answer(m) => Addr::Follower(m.follower),
-            Message::Outbid(m) => Addr::Follower(m.follower),
-            Message::AssignAck(m) => Addr::Follower(m.follower),
-        }
-    }
-}
-
 /// Pack a vector into a fixed-size field (extra entries are dropped by
 /// mission validation before they get here).
 pub fn pack<const N: usize>(v: &[f64]) -> [f32; N] {

@@ -62,11 +62,6 @@ impl Requests {
         self.pending.remove(&seq)
     }
 
-    /// True when request `seq` is still unanswered.
-    pub fn is_pending(&self, seq: u16) -> bool {
-        self.pending.contains_key(&seq)
-    }
-
     /// True when nothing is unanswered.
     pub fn is_empty(&self) -> bool {
         self.pending.is_empty()

@@ -1,0 +1,192 @@
+//! Scale figures of the coalition engine (plain timings, one run each):
+//! the centralized solver at 1,000 places x 1,000 followers and 1,000 places
+//! x 10,000 followers with Euclidean costs, the auction at N = 1,000,
+//! C = 100, S = 5, and 100 scenarios of paper_fig4.
+//!
+//! `cargo bench --bench scale` prints the figures and writes the solver's
+//! matrices to `target/scale/` so that `benches/scipy_lsap.py` times
+//! `scipy.optimize.linear_sum_assignment` on the very same matrices
+//! (`benches/compare_scipy.sh` runs both). Figures: docs/benchmarks.md.
+
+use std::io::Write;
+use std::path::Path;
+use std::time::Instant;
+
+use firewatch::coalition::evaluate::{evaluate, EvalOptions};
+use firewatch::coalition::placement::Placement;
+use firewatch::coalition::protocol::network::LinkModel;
+use firewatch::coalition::protocol::run::{run, Distributed, RunConfig};
+use firewatch::coalition::protocol::{Time, Timing};
+use firewatch::coalition::sectors::sector_points;
+use firewatch::coalition::value::Requirement;
+use firewatch::coalition::{centralized, Coalition, Instance};
+use firewatch::model::mission::{ProtocolSection, Uniform};
+use firewatch::model::{FireZone, Follower, GeoOrigin, Identity, Mission, Scenario, Vec2};
+use rand::{RngExt, SeedableRng};
+
+const FIELD: f64 = 100_000.0;
+
+/// `coalitions x sectors` places and `followers` followers uniformly in a
+/// 100 km field, all eligible (Euclidean costs).
+fn synthetic(coalitions: usize, sectors: usize, followers: usize, seed: u64) -> Instance {
+    let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(seed);
+    let mut pt = || {
+        Vec2::new(
+            rng.random_range(0.0..FIELD) as f32 as f64,
+            rng.random_range(0.0..FIELD) as f32 as f64,
+        )
+    };
+    let requirement = Requirement {
+        properties: vec![],
+        resources: vec![],
+        mission_time_s: 900.0,
+    };
+    let coalitions: Vec<Coalition> = (0..coalitions)
+        .map(|id| {
+            let centre = pt();
+            Coalition {
+                id,
+                centre,
+                radius_m: 900.0,
+                overlap: 1.0,
+                priority: 80,
+                requirement: requirement.clone(),
+                sectors: sector_points(centre, 900.0, sectors),
+            }
+        })
+        .collect();
+    let followers = (0..followers)
+        .map(|id| Follower {
+            id,
+            pos: pt(),
+            speed_mps: 15.0,
+            flight_time_s: 1e6,
+            identity: Identity::default(),
+        })
+        .collect();
+    let placement = Placement {
+        centres: coalitions.iter().map(|c| c.centre).collect(),
+        overlaps: vec![1.0; coalitions.len()],
+        min_separation_m: 0.0,
+        target: 0.8,
+        moves: 0,
+    };
+    let fire = FireZone {
+        vertices: vec![
+            Vec2::new(0.0, 0.0),
+            Vec2::new(FIELD, 0.0),
+            Vec2::new(FIELD, FIELD),
+            Vec2::new(0.0, FIELD),
+        ],
+    };
+    let scenario = Scenario {
+        seed,
+        field_m: FIELD,
+        origin: GeoOrigin {
+            lat: 35.0,
+            lon: -111.0,
+            alt_m: 0.0,
+        },
+        mission_time_s: 900.0,
+        fire,
+        followers,
+    };
+    Instance {
+        scenario,
+        coalitions,
+        placement,
+        orbit_radius_m: 30.0,
+    }
+}
+
+fn write_matrix(path: &Path, rows: usize, cols: usize, cost: &[f64]) -> std::io::Result<()> {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+    f.write_all(&(rows as u64).to_le_bytes())?;
+    f.write_all(&(cols as u64).to_le_bytes())?;
+    for c in cost {
+        f.write_all(&c.to_le_bytes())?;
+    }
+    f.flush()
+}
+
+fn main() -> std::io::Result<()> {
+    if std::env::args().any(|a| a == "--list") {
+        return Ok(());
+    }
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("target")
+        .join("scale");
+    std::fs::create_dir_all(&dir)?;
+    let mut report = Vec::new();
+    for (name, c, s, n) in [
+        ("lsap_1000x1000", 200, 5, 1_000),
+        ("lsap_1000x10000", 200, 5, 10_000),
+    ] {
+        let inst = synthetic(c, s, n, 7);
+        let (rows, cols, cost) = centralized::lsap_matrix(&inst);
+        write_matrix(&dir.join(format!("{name}.bin")), rows, cols, &cost)?;
+        let t = Instant::now();
+        let a = centralized::solve_lsap(&inst).expect("finite matrix");
+        let secs = t.elapsed().as_secs_f64();
+        println!(
+            "{name}: {rows} places x {n} followers ({cols} columns): {:.3} s, {} filled, {:.0} m",
+            secs,
+            a.filled(),
+            a.total_distance(&inst)
+        );
+        report.push(format!("\"{name}\": {secs}"));
+    }
+
+    let inst = synthetic(100, 5, 1_000, 11);
+    let cfg = RunConfig {
+        link: LinkModel {
+            latency_ms: Uniform {
+                min: 5.0,
+                max: 20.0,
+            },
+            loss: 0.0,
+            duplicate: 0.0,
+            range_m: None,
+        },
+        timing: Timing::from_section(&ProtocolSection::default()),
+        seed: 3,
+        limit: Time::from_secs(36_000.0),
+    };
+    let t = Instant::now();
+    let r = run(&inst, Distributed::Auction, &cfg);
+    let secs = t.elapsed().as_secs_f64();
+    let best = centralized::solve_lsap(&inst)
+        .expect("finite matrix")
+        .total_distance(&inst);
+    let got = r.assignment.total_distance(&inst);
+    println!(
+        "auction N=1000 C=100 S=5: {:.2} s wall, {:.1} s virtual, {} frames ({:.1} per follower), {} rounds, {} filled, gap {:.4} %, leader-to-leader {}",
+        secs,
+        r.formation_time_s,
+        r.stats.frames(),
+        r.stats.frames() as f64 / 1000.0,
+        r.rounds,
+        r.assignment.filled(),
+        (got - best) / best * 100.0,
+        r.stats.leader_to_leader
+    );
+
+    let m = Mission::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("mission_configs/paper_fig4.toml"),
+    )
+    .expect("bundled mission");
+    let opts = EvalOptions::from_mission(&m);
+    let t = Instant::now();
+    for seed in 1..=100 {
+        evaluate(&Instance::generate(&m, seed), &opts).expect("evaluates");
+    }
+    println!(
+        "paper_fig4, 100 scenarios, all methods and the MILP check, one thread: {:.2} s",
+        t.elapsed().as_secs_f64()
+    );
+    std::fs::write(
+        dir.join("rust_times.json"),
+        format!("{{{}}}", report.join(", ")),
+    )?;
+    Ok(())
+}
