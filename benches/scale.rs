@@ -123,17 +123,24 @@ fn main() -> std::io::Result<()> {
         ("lsap_1000x10000", 200, 5, 10_000),
     ] {
         let inst = synthetic(c, s, n, 7);
-        let (rows, cols, cost) = centralized::lsap_matrix(&inst);
+        let (rows, cols, cost, _) = centralized::lsap_matrix(&inst);
         write_matrix(&dir.join(format!("{name}.bin")), rows, cols, &cost)?;
-        let t = Instant::now();
-        let a = centralized::solve_lsap(&inst).expect("finite matrix");
-        let secs = t.elapsed().as_secs_f64();
-        println!(
-            "{name}: {rows} places x {n} followers ({cols} columns): {:.3} s, {} filled, {:.0} m",
-            secs,
-            a.filled(),
-            a.total_distance(&inst)
-        );
+        // Best of three, as the scipy script does: the solver on the matrix,
+        // then the whole centralized solve (matrix, feasibility, result).
+        let mut secs = f64::INFINITY;
+        let mut whole = f64::INFINITY;
+        let mut filled = 0;
+        for _ in 0..3 {
+            let t = Instant::now();
+            lsap::solve(rows, cols, &cost, false).expect("finite matrix");
+            secs = secs.min(t.elapsed().as_secs_f64());
+            let t = Instant::now();
+            filled = centralized::solve_lsap(&inst)
+                .expect("finite matrix")
+                .filled();
+            whole = whole.min(t.elapsed().as_secs_f64());
+        }
+        println!("{name}: {rows} places x {n} followers: solver {secs:.3} s, whole centralized solve {whole:.3} s (best of 3), {filled} filled");
         report.push(format!("\"{name}\": {secs}"));
     }
 

@@ -16,8 +16,10 @@ for name, rust_s in rust.items():
     raw = (root / f"{name}.bin").read_bytes()
     rows, cols = np.frombuffer(raw[:16], dtype="<u8")
     cost = np.frombuffer(raw[16:], dtype="<f8").reshape(int(rows), int(cols))
-    t = time.perf_counter()
-    linear_sum_assignment(cost)
-    scipy_s = time.perf_counter() - t
-    print(f"{name}: scipy {scipy_s:.3f} s, firewatch {rust_s:.3f} s, scipy/firewatch = {scipy_s / rust_s:.2f}")
+    scipy_s = float("inf")
+    for _ in range(3):  # best of three, as the Rust bench does
+        t = time.perf_counter()
+        linear_sum_assignment(cost)
+        scipy_s = min(scipy_s, time.perf_counter() - t)
+    print(f"{name}: scipy {scipy_s:.3f} s, firewatch {rust_s:.3f} s (best of 3 each), scipy/firewatch = {scipy_s / rust_s:.2f}")
 sys.exit(0)

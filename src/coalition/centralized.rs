@@ -4,8 +4,8 @@
 //! Objective (lexicographic, the gamma penalty with `L -> infinity`): most
 //! places filled, then the best resource value, then least total distance.
 //! Without extra resources the problem is a rectangular linear assignment
-//! (places x (followers + one "empty" column per place)) solved exactly by the
-//! Jonker-Volgenant solver of the `lsap` crate. With extra resources the value
+//! (places x followers, an infeasible pair priced as "left empty") solved
+//! exactly by the Jonker-Volgenant solver of the `lsap` crate. With extra resources the value
 //! is not separable per place and an exact MILP (good_lp + microlp) is solved
 //! in lexicographic stages. Neither enumerates.
 
@@ -16,11 +16,6 @@ use good_lp::{
 use super::assignment::{Assigned, Assignment};
 use super::instance::Instance;
 
-/// Cost of leaving a place empty: more than any total distance can be.
-const EMPTY_COST: f64 = 1e9;
-/// Cost of a pair that is not feasible (never chosen over an empty place).
-const FORBIDDEN_COST: f64 = 1e13;
-
 /// Why the optimum could not be computed.
 #[derive(Debug, thiserror::Error)]
 pub enum CentralizedError {
@@ -29,7 +24,7 @@ pub enum CentralizedError {
     Assignment {
         /// Rows (places).
         rows: usize,
-        /// Columns (followers + empty places).
+        /// Columns (followers, padded to the places).
         cols: usize,
         /// Solver message.
         reason: String,
@@ -54,30 +49,44 @@ pub fn solve(inst: &Instance) -> Result<Assignment, CentralizedError> {
 }
 
 /// The matrix the assignment solver gets: one row per place, one column per
-/// follower (its distance, or a forbidding cost when infeasible) and one
-/// "empty" column per place. Returns (rows, columns, row-major costs).
-pub fn lsap_matrix(inst: &Instance) -> (usize, usize, Vec<f64>) {
+/// follower, plus `places - followers` padding columns when followers are
+/// fewer. A feasible pair costs its distance; an infeasible one (or a padding
+/// column) costs `empty`, more than any total distance can be, and stands for
+/// "place left empty". Minimising the sum therefore fills the most places
+/// first, then minimises distance. Returns (rows, columns, row-major costs,
+/// empty).
+pub fn lsap_matrix(inst: &Instance) -> (usize, usize, Vec<f64>, f64) {
     let places = inst.places();
     let n = inst.followers().len();
     let m = places.len();
-    let cols = n + m;
-    let mut cost = vec![FORBIDDEN_COST; m * cols];
+    let cols = n.max(m);
+    let mut cost = vec![f64::NAN; m * cols];
+    let mut worst_total = 0.0;
     for (p, place) in places.iter().enumerate() {
+        let mut worst: f64 = 0.0;
         for j in 0..n {
             if inst.eligible(j, place.coalition) {
-                cost[p * cols + j] = inst.distance(j, place);
+                let d = inst.distance(j, place);
+                cost[p * cols + j] = d;
+                worst = worst.max(d);
             }
         }
-        cost[p * cols + n + p] = EMPTY_COST;
+        worst_total += worst;
     }
-    (m, cols, cost)
+    let empty = 2.0 * worst_total + 1.0;
+    for c in &mut cost {
+        if c.is_nan() {
+            *c = empty;
+        }
+    }
+    (m, cols, cost, empty)
 }
 
 /// Exact optimum of the separable objective by linear assignment.
 pub fn solve_lsap(inst: &Instance) -> Result<Assignment, CentralizedError> {
     let places = inst.places();
     let n = inst.followers().len();
-    let (m, cols, cost) = lsap_matrix(inst);
+    let (m, cols, cost, empty) = lsap_matrix(inst);
     let (rows, assigned_cols) =
         lsap::solve(m, cols, &cost, false).map_err(|e| CentralizedError::Assignment {
             rows: m,
@@ -86,7 +95,7 @@ pub fn solve_lsap(inst: &Instance) -> Result<Assignment, CentralizedError> {
         })?;
     let mut out = Vec::new();
     for (p, j) in rows.into_iter().zip(assigned_cols) {
-        if j < n {
+        if j < n && cost[p * cols + j] < empty {
             out.push(Assigned {
                 coalition: places[p].coalition,
                 sector: places[p].sector,

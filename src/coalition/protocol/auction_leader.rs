@@ -6,14 +6,20 @@
 //! `fill - d(j, sector)` (`fill` is larger than any total distance, so filling
 //! a place always beats a shorter trip) and staying empty is worth 0. An open
 //! sector bids for the follower of best net value `value - price`, raising the
-//! price by the margin over the second best plus `epsilon` (Jacobi style: all
-//! open sectors bid at once, two may bid for the same follower). A follower
-//! keeps the highest bid and tells the outbid leader. When no sector is open
-//! and nothing changed for a quiet spell the leader commits its holders
-//! (Assign). Prices start at zero and only rise, so the result is within
-//! `places * epsilon` metres of the optimum (docs/auction.md explains why the
-//! phases of epsilon-scaling are not used). Leaders never hear from each
-//! other: prices are all they share, and only through the followers.
+//! price by the margin over the second best plus `epsilon`. A follower keeps
+//! the highest bid and tells the outbid leader.
+//!
+//! The sectors of one leader first settle among themselves, in memory: when
+//! one sector outbids another sector of the same leader, that exchange costs
+//! no message, and only the final bids of the round go out. Followers hear
+//! the same monotone sequence of bids a message-per-step auction would give
+//! them, without the price wars between sectors of one coalition.
+//!
+//! When no sector is open and nothing changed for a quiet spell the leader
+//! commits its holders (Assign). Prices start at zero and only rise, so the
+//! result is within `places * epsilon` metres of the optimum (docs/auction.md).
+//! Leaders never hear from each other: prices are all they share, and only
+//! through the followers.
 
 use std::collections::BTreeMap;
 
@@ -22,6 +28,10 @@ use super::messages::{Bid, OutbidAck};
 use super::{Addr, Leader, LeaderOutcome, Machine, Message, Time, Timing, Transmit};
 use crate::coalition::instance::Coalition;
 
+/// Bound on the in-memory bidding steps of one round (each step raises a
+/// price by at least epsilon, so this is never reached in practice).
+const LOCAL_STEPS: usize = 1_000_000;
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Phase {
     Collecting,
@@ -29,13 +39,37 @@ enum Phase {
     Done,
 }
 
+/// Where a sector's bid for its target stands.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Stage {
+    /// Decided in memory this round, not sent yet.
+    Unsent,
+    /// Sent, unanswered.
+    Pending(u16),
+    /// Accepted: the sector holds the follower.
+    Held,
+}
+
+/// The follower a sector is after or holds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Target {
+    follower: u16,
+    amount: f64,
+    stage: Stage,
+}
+
 #[derive(Debug, Clone, Copy, Default)]
 struct Slot {
-    holder: Option<u16>,
-    /// Price at which the holder was won.
-    paid: f64,
-    bidding: Option<u16>,
+    target: Option<Target>,
     confirmed: bool,
+}
+
+impl Slot {
+    fn held(&self) -> Option<u16> {
+        self.target
+            .filter(|t| t.stage == Stage::Held)
+            .map(|t| t.follower)
+    }
 }
 
 /// A leader running the auction.
@@ -78,22 +112,44 @@ impl AuctionLeader {
         }
     }
 
+    fn price(&self, j: u16) -> f64 {
+        self.base
+            .candidates
+            .get(&j)
+            .map_or(f64::INFINITY, |c| c.price)
+    }
+
+    fn raise(&mut self, j: u16, price: f64) {
+        if let Some(c) = self.base.candidates.get_mut(&j) {
+            c.price = c.price.max(price);
+        }
+    }
+
     fn net(&self, j: u16, sector: usize) -> f64 {
-        self.fill_value - self.base.distance(j, sector) - self.base.candidates[&j].price
+        self.fill_value - self.base.distance(j, sector) - self.price(j)
+    }
+
+    /// A sector that is confirmed or waiting for its Assign to be answered
+    /// keeps its follower.
+    fn locked(&self, s: usize) -> bool {
+        self.slots[s].confirmed || self.assigns.values().any(|a| *a == s)
     }
 
     fn biddable(&self, j: u16) -> bool {
         let c = &self.base.candidates[&j];
-        c.eligible && c.price.is_finite()
+        c.eligible
+            && c.price.is_finite()
+            && !(0..self.slots.len())
+                .any(|s| self.locked(s) && self.slots[s].target.is_some_and(|t| t.follower == j))
     }
 
-    /// Best and second-best net value for `sector` among biddable followers
-    /// other than `except`; the second best is at least 0 (staying empty).
-    fn best_two(&self, sector: usize, except: Option<u16>) -> (Option<(u16, f64)>, f64) {
+    /// Best and second-best net value for `sector`; the second best is at
+    /// least 0 (staying empty).
+    fn best_two(&self, sector: usize) -> (Option<(u16, f64)>, f64) {
         let mut best: Option<(u16, f64)> = None;
         let mut second = 0.0f64;
         for &j in self.base.candidates.keys() {
-            if Some(j) == except || !self.biddable(j) {
+            if !self.biddable(j) {
                 continue;
             }
             let v = self.net(j, sector);
@@ -114,49 +170,78 @@ impl AuctionLeader {
         self.last_change = now;
     }
 
-    /// Open sectors bid for their best follower.
-    fn bid_open(&mut self, now: Time) -> bool {
+    fn open(&self, s: usize) -> bool {
+        !self.slots[s].confirmed && self.slots[s].target.is_none()
+    }
+
+    /// One bidding round: the open sectors bid, outbidding each other in
+    /// memory when they want the same follower; then the bids that remain go
+    /// out.
+    fn bid_open(&mut self, now: Time) {
+        let mut steps = 0;
+        while steps < LOCAL_STEPS {
+            let next = (0..self.slots.len())
+                .filter(|s| self.open(*s))
+                .find_map(|s| match self.best_two(s) {
+                    (Some((j, v)), second) if v > 0.0 => Some((s, j, v, second)),
+                    _ => None,
+                });
+            let Some((s, j, v, second)) = next else { break };
+            let amount = self.price(j) + (v - second) + self.epsilon;
+            for slot in &mut self.slots {
+                if slot.target.is_some_and(|t| t.follower == j) {
+                    slot.target = None;
+                }
+            }
+            self.slots[s].target = Some(Target {
+                follower: j,
+                amount,
+                stage: Stage::Unsent,
+            });
+            self.raise(j, amount);
+            steps += 1;
+        }
         let mut sent = false;
         for s in 0..self.slots.len() {
-            if self.slots[s].holder.is_some() || self.slots[s].bidding.is_some() {
+            let Some(t) = self.slots[s].target else {
+                continue;
+            };
+            if t.stage != Stage::Unsent {
                 continue;
             }
-            let (best, second) = self.best_two(s, None);
-            let Some((j, v)) = best else { continue };
-            if v <= 0.0 {
-                continue;
-            }
-            let amount = self.base.candidates[&j].price + (v - second) + self.epsilon;
             let seq = self.base.requests.next_seq();
-            let msg = Message::Bid(Bid {
-                leader: self.base.id,
-                follower: j,
-                seq,
-                sector: s as u8,
-                amount,
-            });
-            self.base
-                .requests
-                .send(seq, Addr::Follower(j), msg, now, &mut self.base.out);
             tracing::debug!(
                 leader = self.base.id,
                 sector = s,
-                follower = j,
-                amount,
-                net = v,
-                second,
-                epsilon = self.epsilon,
+                follower = t.follower,
+                amount = t.amount,
                 t = now.secs(),
                 "bid"
             );
-            self.slots[s].bidding = Some(seq);
-            self.bids.insert(seq, (s, j, amount));
+            let msg = Message::Bid(Bid {
+                leader: self.base.id,
+                follower: t.follower,
+                seq,
+                sector: s as u8,
+                amount: t.amount,
+            });
+            self.base.requests.send(
+                seq,
+                Addr::Follower(t.follower),
+                msg,
+                now,
+                &mut self.base.out,
+            );
+            self.slots[s].target = Some(Target {
+                stage: Stage::Pending(seq),
+                ..t
+            });
+            self.bids.insert(seq, (s, t.follower, t.amount));
             sent = true;
         }
         if sent {
             self.base.rounds += 1;
         }
-        sent
     }
 
     fn quiet(&self) -> bool {
@@ -174,10 +259,10 @@ impl AuctionLeader {
         if self
             .slots
             .iter()
-            .any(|s| s.holder.is_some() && !s.confirmed)
+            .any(|s| s.held().is_some() && !s.confirmed)
         {
             Some(self.last_change + settle)
-        } else if self.slots.iter().any(|s| s.holder.is_none()) {
+        } else if self.slots.iter().any(|s| s.target.is_none()) {
             Some(self.last_change + settle + settle + settle)
         } else {
             Some(self.last_change)
@@ -195,7 +280,7 @@ impl AuctionLeader {
         if self
             .slots
             .iter()
-            .any(|s| s.holder.is_some() && !s.confirmed)
+            .any(|s| s.held().is_some() && !s.confirmed)
         {
             self.assign(now);
         } else {
@@ -209,43 +294,69 @@ impl AuctionLeader {
     fn assign(&mut self, now: Time) {
         if !self.assigned_once {
             self.assigned_once = true;
-            let held: Vec<u16> = self.slots.iter().filter_map(|s| s.holder).collect();
-            let paid: BTreeMap<u16, f64> = self
-                .slots
-                .iter()
-                .filter_map(|s| s.holder.map(|h| (h, s.paid)))
-                .collect();
+            let held: Vec<Target> = self.slots.iter().filter_map(|s| s.target).collect();
             let plan = best_sectors(held.len(), self.slots.len(), |m, s| {
-                self.base.distance(held[m], s)
+                self.base.distance(held[m].follower, s)
             });
             for s in &mut self.slots {
-                s.holder = None;
+                s.target = None;
             }
             for (m, s) in plan {
-                self.slots[s].holder = Some(held[m]);
-                self.slots[s].paid = paid[&held[m]];
+                self.slots[s].target = Some(held[m]);
             }
         }
         for s in 0..self.slots.len() {
-            if let (Some(j), false) = (self.slots[s].holder, self.slots[s].confirmed) {
+            if let (Some(j), false) = (self.slots[s].held(), self.slots[s].confirmed) {
                 let seq = self.base.send_assign(j, s, now);
                 self.assigns.insert(seq, s);
             }
         }
     }
 
-    /// Follower `j` is known to cost at least `price`; `sector` loses it if
-    /// it won it for less.
+    /// Follower `j` costs at least `price`; a sector holding it for less
+    /// lost it.
     fn lose(&mut self, sector: usize, j: u16, price: f64, now: Time) {
         let slot = self.slots[sector];
-        if slot.holder == Some(j) && slot.paid < price {
-            self.slots[sector] = Slot {
-                bidding: slot.bidding,
-                ..Slot::default()
-            };
+        if !slot.confirmed
+            && slot.held() == Some(j)
+            && slot.target.is_some_and(|t| t.amount < price)
+        {
+            self.slots[sector].target = None;
         }
-        if let Some(c) = self.base.candidates.get_mut(&j) {
-            c.price = c.price.max(price);
+        self.raise(j, price);
+        self.changed(now);
+    }
+
+    fn on_answer(&mut self, seq: u16, accept: bool, price: f64, now: Time) {
+        let Some((s, j, amount)) = self.bids.remove(&seq) else {
+            return;
+        };
+        tracing::debug!(
+            leader = self.base.id,
+            sector = s,
+            follower = j,
+            accept,
+            price,
+            t = now.secs(),
+            "answer"
+        );
+        let current = self.slots[s]
+            .target
+            .is_some_and(|t| t.stage == Stage::Pending(seq));
+        let known = self.price(j);
+        self.raise(j, if accept { amount } else { price });
+        if current {
+            // Answers may arrive out of order: an accepted bid below the
+            // highest price known for the follower was outbid already.
+            if accept && amount >= known {
+                self.slots[s].target = Some(Target {
+                    follower: j,
+                    amount,
+                    stage: Stage::Held,
+                });
+            } else {
+                self.slots[s].target = None;
+            }
         }
         self.changed(now);
     }
@@ -258,8 +369,11 @@ impl Machine for AuctionLeader {
         }
         match msg {
             Message::Response(r) => {
-                let held = self.slots.iter().any(|s| s.holder == Some(r.follower));
-                if self.base.on_response(r) && !held {
+                let targeted = self
+                    .slots
+                    .iter()
+                    .any(|s| s.target.is_some_and(|t| t.follower == r.follower));
+                if self.base.on_response(r) && !targeted {
                     self.changed(now);
                     self.progress(now);
                 }
@@ -268,38 +382,7 @@ impl Machine for AuctionLeader {
                 if self.base.requests.complete(a.seq).is_none() {
                     return;
                 }
-                let Some((s, j, amount)) = self.bids.remove(&a.seq) else {
-                    return;
-                };
-                tracing::debug!(
-                    leader = self.base.id,
-                    sector = s,
-                    follower = j,
-                    accept = a.accept,
-                    price = a.price,
-                    t = now.secs(),
-                    "answer"
-                );
-                self.slots[s].bidding = None;
-                let known = self.base.candidates.get(&j).map_or(0.0, |c| c.price);
-                // Answers may arrive out of order: an accepted bid below the
-                // highest price known for the follower was outbid already.
-                if a.accept && amount >= known {
-                    for (q, slot) in self.slots.iter_mut().enumerate() {
-                        if q != s && slot.holder == Some(j) {
-                            *slot = Slot {
-                                bidding: slot.bidding,
-                                ..Slot::default()
-                            };
-                        }
-                    }
-                    self.slots[s].holder = Some(j);
-                    self.slots[s].paid = amount;
-                }
-                if let Some(c) = self.base.candidates.get_mut(&j) {
-                    c.price = c.price.max(if a.accept { amount } else { a.price });
-                }
-                self.changed(now);
+                self.on_answer(a.seq, a.accept, a.price, now);
                 self.progress(now);
             }
             Message::Outbid(o) if o.leader == self.base.id => {
@@ -311,16 +394,16 @@ impl Machine for AuctionLeader {
                 self.base
                     .out
                     .send(Addr::Follower(o.follower), Message::OutbidAck(ack));
-                let s = o.sector as usize;
                 tracing::debug!(
                     leader = self.base.id,
-                    sector = s,
+                    sector = o.sector,
                     follower = o.follower,
                     price = o.price,
                     t = now.secs(),
                     "outbid"
                 );
-                if s < self.slots.len() && !self.slots[s].confirmed {
+                let s = o.sector as usize;
+                if s < self.slots.len() {
                     self.lose(s, o.follower, o.price, now);
                     self.progress(now);
                 }
@@ -341,9 +424,25 @@ impl Machine for AuctionLeader {
                     "assign ack"
                 );
                 if a.accept {
+                    // The member is committed to this sector whatever the
+                    // leader believed meanwhile.
+                    let amount = self.price(a.follower);
+                    for slot in &mut self.slots {
+                        if slot.target.is_some_and(|t| t.follower == a.follower) {
+                            slot.target = None;
+                        }
+                    }
+                    self.slots[s].target = Some(Target {
+                        follower: a.follower,
+                        amount,
+                        stage: Stage::Held,
+                    });
                     self.slots[s].confirmed = true;
                 } else {
-                    self.lose(s, a.follower, a.price, now);
+                    // Not ours any more (an outbid notice went astray).
+                    self.slots[s].target = None;
+                    self.raise(a.follower, a.price);
+                    self.changed(now);
                 }
                 self.progress(now);
             }
@@ -357,11 +456,10 @@ impl Machine for AuctionLeader {
         }
         self.base.maybe_propose(now);
         for (seq, _) in self.base.requests.on_timeout(now, &mut self.base.out) {
-            if let Some((s, j, _)) = self.bids.remove(&seq) {
-                self.slots[s].bidding = None;
-                self.lose(s, j, f64::INFINITY, now);
+            if self.bids.contains_key(&seq) {
+                self.on_answer(seq, false, f64::INFINITY, now);
             } else if let Some(s) = self.assigns.remove(&seq) {
-                if let Some(j) = self.slots[s].holder {
+                if let Some(j) = self.slots[s].held() {
                     self.lose(s, j, f64::INFINITY, now);
                 }
             }
@@ -399,7 +497,7 @@ impl Leader for AuctionLeader {
                 .iter()
                 .enumerate()
                 .filter(|(_, s)| s.confirmed)
-                .filter_map(|(i, s)| s.holder.map(|j| (i, j as usize)))
+                .filter_map(|(i, s)| s.held().map(|j| (i, j as usize)))
                 .collect(),
             done: self.phase == Phase::Done,
             rounds: self.base.rounds,
