@@ -28,7 +28,7 @@ pub enum MissionError {
         source: std::io::Error,
     },
     /// The file is not valid TOML or does not match the mission schema.
-    #[error("{path}:{line}:{column}: {message}")]
+    #[error("{path}:{line}:{column}: {}{message}", field.as_ref().map(|f| format!("field `{f}`: ")).unwrap_or_default())]
     Parse {
         /// The file.
         path: PathBuf,
@@ -36,16 +36,21 @@ pub enum MissionError {
         line: usize,
         /// 1-based column.
         column: usize,
+        /// Dotted path of the field at that place, when there is one.
+        field: Option<String>,
         /// What the parser said.
         message: String,
     },
     /// A value is syntactically fine but not usable.
-    #[error("{path}:{line}: field `{field}`: {message}")]
+    #[error("{path}:{line}:{column}: field `{field}`: {message}")]
     Invalid {
         /// The file.
         path: PathBuf,
-        /// 1-based line of the field (0 when the field was left out).
+        /// 1-based line of the field (that of its table, or 0, when the field
+        /// was left out).
         line: usize,
+        /// 1-based column of the field's key.
+        column: usize,
         /// Dotted path of the field, e.g. `followers.speed_mps`.
         field: String,
         /// What is wrong and what would be accepted.
@@ -415,17 +420,20 @@ impl Mission {
                 path: path.to_owned(),
                 line,
                 column,
+                field: field_at(text, line),
                 message: e.message().to_owned(),
             }
         })?;
-        mission
-            .validate()
-            .map_err(|(field, message)| MissionError::Invalid {
+        mission.validate().map_err(|(field, message)| {
+            let (line, column) = locate(text, &field);
+            MissionError::Invalid {
                 path: path.to_owned(),
-                line: locate(text, &field),
+                line,
+                column,
                 field,
                 message,
-            })?;
+            }
+        })?;
         Ok(mission)
     }
 
@@ -696,34 +704,65 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
-/// Line of a dotted field (`table.key`) in the source, 0 when absent.
-fn locate(text: &str, field: &str) -> usize {
+/// Line and column of a dotted field (`table.key`) in the source; the table's
+/// header line (or 0) when the key is absent.
+fn locate(text: &str, field: &str) -> (usize, usize) {
     let (table, key) = field.rsplit_once('.').unwrap_or(("", field));
     let mut current = String::new();
-    let mut table_line = 0;
+    let mut table_line = (0, 0);
     for (i, raw) in text.lines().enumerate() {
-        let line = raw.trim();
+        let line = raw.trim_start();
+        let indent = raw.len() - line.len();
         if let Some(h) = line.strip_prefix('[') {
-            current = h
-                .trim_start_matches('[')
-                .trim_end_matches(']')
-                .trim()
-                .to_owned();
-            if current == table {
-                table_line = i + 1;
+            current = header(h);
+            if current == table && table_line.0 == 0 {
+                table_line = (i + 1, indent + 1);
             }
             continue;
         }
         let on_table = current == table || current.starts_with(&format!("{table}."));
-        if on_table {
-            if let Some(rest) = line.strip_prefix(key) {
-                if rest.trim_start().starts_with('=') {
-                    return i + 1;
-                }
-            }
+        if on_table && key_of(line) == Some(key) {
+            return (i + 1, indent + 1);
         }
     }
     table_line
+}
+
+/// The dotted field whose key is on `line` (1-based), if any.
+fn field_at(text: &str, line: usize) -> Option<String> {
+    let mut current = String::new();
+    for (i, raw) in text.lines().enumerate() {
+        let l = raw.trim_start();
+        if let Some(h) = l.strip_prefix('[') {
+            current = header(h);
+        } else if i + 1 == line {
+            let key = key_of(l)?;
+            return Some(if current.is_empty() {
+                key.to_owned()
+            } else {
+                format!("{current}.{key}")
+            });
+        }
+        if i + 1 >= line {
+            break;
+        }
+    }
+    None
+}
+
+fn header(h: &str) -> String {
+    h.trim_start_matches('[')
+        .split(']')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_owned()
+}
+
+fn key_of(line: &str) -> Option<&str> {
+    let (k, _) = line.split_once('=')?;
+    let k = k.trim();
+    (!k.is_empty() && !k.starts_with('#')).then_some(k)
 }
 
 #[cfg(test)]
@@ -780,7 +819,7 @@ flight_time_s = [600, 1200]
             .unwrap_err()
             .to_string();
         assert!(
-            e.starts_with("m.toml:15: field `coalitions.sectors`"),
+            e.starts_with("m.toml:15:1: field `coalitions.sectors`"),
             "{e}"
         );
     }
@@ -793,6 +832,18 @@ flight_time_s = [600, 1200]
             MissionError::Parse { line, .. } => assert_eq!(line, 19),
             other => panic!("{other}"),
         }
+    }
+
+    #[test]
+    fn type_error_names_line_column_and_field() {
+        let text = MINIMAL.replace("count = 15", "count = \"many\"");
+        let e = Mission::parse(&text, Path::new("m.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("m.toml:19:9: field `followers.count`: invalid type"),
+            "{e}"
+        );
     }
 
     #[test]
