@@ -19,6 +19,11 @@
 //!   value `v(C)`, the allocation problem, the exact centralized optimum, and the
 //!   two distributed methods (`paper`, `auction`) as sans-IO state machines
 //!   driven by a deterministic in-process network ([`coalition::network`]).
+//! - [`emulator`]: the vehicle emulator's pure core (multicopter physics,
+//!   battery, the ArduCopter personality: modes, commands, acks, parameters,
+//!   streams), stepped in simulated time.
+//! - [`emulate`]: its IO shell: tokio tasks serving each vehicle on the ports
+//!   SITL uses.
 //! - [`report`]: pictures (PNG and SVG), GeoJSON and JSON results.
 //! - [`cli`]: the `firewatch` subcommands, the only place that touches files,
 //!   threads and the terminal.
@@ -28,5 +33,7 @@
 
 pub mod cli;
 pub mod coalition;
+pub mod emulate;
+pub mod emulator;
 pub mod model;
 pub mod report;

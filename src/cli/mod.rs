@@ -2,6 +2,7 @@
 //! terminal. Errors from bad input exit with code 2 and name what and where;
 //! everything already written stays on disk.
 
+mod emulate;
 mod montecarlo;
 mod plan;
 
@@ -29,6 +30,8 @@ enum Command {
     /// Evaluate many random scenarios (the paper's Fig. 4): distributed
     /// methods against the centralized optimum.
     Montecarlo(montecarlo::MonteCarloArgs),
+    /// Emulated vehicles that speak MAVLink like ArduPilot SITL (TCP 5760 + 10 i).
+    Emulate(emulate::EmulateArgs),
 }
 
 /// Options shared by the algorithm commands.
@@ -106,6 +109,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Plan(a) => plan::run(a),
         Command::Montecarlo(a) => montecarlo::run(a),
+        Command::Emulate(a) => emulate::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

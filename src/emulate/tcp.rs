@@ -1,0 +1,123 @@
+//! One emulated vehicle served on a TCP port, as ArduPilot SITL serves its
+//! SERIAL0: every connected client gets the vehicle's frames, and whatever a
+//! client sends reaches the vehicle. Frames that do not decode are counted
+//! and dropped; a client that goes away is forgotten.
+
+use std::net::SocketAddr;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+
+use mavlink::dialects::ardupilotmega::MavMessage;
+use mavlink::{AsyncMavlinkReader, MavHeader, MavlinkVersion};
+use tokio::io::AsyncWriteExt;
+use tokio::net::TcpListener;
+use tokio::sync::{mpsc, watch};
+
+use super::clock::SimClock;
+use crate::emulator::arducopter::ArduCopter;
+
+/// Counters of one vehicle's link.
+#[derive(Debug, Default)]
+pub struct LinkStats {
+    /// Frames received and handled.
+    pub received: AtomicU64,
+    /// Frames that did not decode (dropped).
+    pub dropped: AtomicU64,
+    /// Frames sent (to each client).
+    pub sent: AtomicU64,
+}
+
+/// Serve `vehicle` on `listener` until `shutdown` turns true.
+pub async fn serve(
+    mut vehicle: ArduCopter,
+    listener: TcpListener,
+    clock: SimClock,
+    stats: Arc<LinkStats>,
+    mut shutdown: watch::Receiver<bool>,
+) -> std::io::Result<()> {
+    let (in_tx, mut in_rx) = mpsc::channel::<(MavHeader, MavMessage)>(1024);
+    let mut clients: Vec<mpsc::Sender<Arc<Vec<u8>>>> = Vec::new();
+    let mut seq: u8 = 0;
+    loop {
+        let now = clock.now();
+        vehicle.step(now);
+        while let Some(msg) = vehicle.poll_transmit() {
+            let header = MavHeader {
+                system_id: vehicle.sysid() as _,
+                component_id: 1,
+                sequence: seq,
+            };
+            seq = seq.wrapping_add(1);
+            let mut buf = Vec::with_capacity(64);
+            if mavlink::write_versioned_msg(&mut buf, MavlinkVersion::V2, header, &msg).is_err() {
+                continue;
+            }
+            let buf = Arc::new(buf);
+            // A client too slow to keep up loses frames, as over a radio.
+            clients.retain(|c| match c.try_send(buf.clone()) {
+                Ok(()) => {
+                    stats.sent.fetch_add(1, Ordering::Relaxed);
+                    true
+                }
+                Err(mpsc::error::TrySendError::Full(_)) => true,
+                Err(mpsc::error::TrySendError::Closed(_)) => false,
+            });
+        }
+        if !vehicle.alive() {
+            // Battery empty: the vehicle is down and silent.
+            let _ = shutdown.changed().await;
+            return Ok(());
+        }
+        let wake = clock.wall(vehicle.poll_timeout());
+        tokio::select! {
+            _ = tokio::time::sleep_until(wake) => {}
+            Some((h, m)) = in_rx.recv() => vehicle.handle(&h, &m, clock.now()),
+            accepted = listener.accept() => {
+                let (stream, peer) = accepted?;
+                clients.push(spawn_client(stream, peer, in_tx.clone(), stats.clone()));
+            }
+            _ = shutdown.changed() => return Ok(()),
+        }
+    }
+}
+
+fn spawn_client(
+    stream: tokio::net::TcpStream,
+    peer: SocketAddr,
+    to_vehicle: mpsc::Sender<(MavHeader, MavMessage)>,
+    stats: Arc<LinkStats>,
+) -> mpsc::Sender<Arc<Vec<u8>>> {
+    let _ = stream.set_nodelay(true);
+    let (read, mut write) = stream.into_split();
+    let (tx, mut rx) = mpsc::channel::<Arc<Vec<u8>>>(4096);
+    tokio::spawn(async move {
+        while let Some(frame) = rx.recv().await {
+            if let Err(e) = write.write_all(&frame).await {
+                tracing::debug!(%peer, error = %e, "client write failed; dropping client");
+                break;
+            }
+        }
+    });
+    tokio::spawn(async move {
+        let mut reader = AsyncMavlinkReader::new(read);
+        loop {
+            match reader.read_any_message::<MavMessage>().await {
+                Ok(frame) => {
+                    stats.received.fetch_add(1, Ordering::Relaxed);
+                    if to_vehicle.send(frame).await.is_err() {
+                        break;
+                    }
+                }
+                Err(mavlink::error::MessageReadError::Io(e)) => {
+                    tracing::debug!(%peer, error = %e, "client closed");
+                    break;
+                }
+                Err(e) => {
+                    stats.dropped.fetch_add(1, Ordering::Relaxed);
+                    tracing::debug!(%peer, error = %e, "dropped a frame that does not decode");
+                }
+            }
+        }
+    });
+    tx
+}

@@ -1,0 +1,86 @@
+//! An autopilot's parameter table: real names, real units, the MAVLink type
+//! each travels as (PARAM_VALUE / PARAM_SET / PARAM_REQUEST_*).
+
+use mavlink::dialects::ardupilotmega::MavParamType;
+
+/// One parameter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Param {
+    /// Name, at most 16 characters.
+    pub name: &'static str,
+    /// Value.
+    pub value: f32,
+    /// MAVLink type.
+    pub kind: MavParamType,
+}
+
+/// The table, in index order.
+#[derive(Debug, Clone, Default)]
+pub struct Params(Vec<Param>);
+
+/// Why PARAM_SET was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParamError {
+    /// No such parameter.
+    #[error("unknown parameter {0}")]
+    Unknown(String),
+    /// NaN or infinite value.
+    #[error("parameter {0} cannot be set to a non-finite value")]
+    NotFinite(String),
+}
+
+impl Params {
+    /// From `(name, value, type)` rows.
+    pub fn new(rows: &[(&'static str, f32, MavParamType)]) -> Params {
+        Params(
+            rows.iter()
+                .map(|(name, value, kind)| Param {
+                    name,
+                    value: *value,
+                    kind: *kind,
+                })
+                .collect(),
+        )
+    }
+
+    /// Number of parameters.
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// True when empty.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// Value of `name` (0 when unknown).
+    pub fn get(&self, name: &str) -> f32 {
+        self.find(name).map(|i| self.0[i].value).unwrap_or(0.0)
+    }
+
+    /// Index of `name`.
+    pub fn find(&self, name: &str) -> Option<usize> {
+        self.0.iter().position(|p| p.name == name)
+    }
+
+    /// Parameter at `index`.
+    pub fn at(&self, index: usize) -> Option<&Param> {
+        self.0.get(index)
+    }
+
+    /// Set `name`; integer types are rounded as the autopilot stores them.
+    pub fn set(&mut self, name: &str, value: f32) -> Result<usize, ParamError> {
+        if !value.is_finite() {
+            return Err(ParamError::NotFinite(name.to_owned()));
+        }
+        let i = self
+            .find(name)
+            .ok_or_else(|| ParamError::Unknown(name.to_owned()))?;
+        let p = &mut self.0[i];
+        p.value = match p.kind {
+            MavParamType::MAV_PARAM_TYPE_REAL32 => value,
+            _ => value.round(),
+        };
+        Ok(i)
+    }
+}

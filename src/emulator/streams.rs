@@ -1,0 +1,104 @@
+//! Telemetry stream scheduling: per-message intervals set by
+//! SET_MESSAGE_INTERVAL or by REQUEST_DATA_STREAM groups, as ArduPilot
+//! defines them (GCS_MAVLINK stream groups).
+
+use std::collections::BTreeMap;
+
+/// Message ids the emulator can stream.
+pub mod ids {
+    /// SYS_STATUS.
+    pub const SYS_STATUS: u32 = 1;
+    /// SYSTEM_TIME.
+    pub const SYSTEM_TIME: u32 = 2;
+    /// GPS_RAW_INT.
+    pub const GPS_RAW_INT: u32 = 24;
+    /// ATTITUDE.
+    pub const ATTITUDE: u32 = 30;
+    /// GLOBAL_POSITION_INT.
+    pub const GLOBAL_POSITION_INT: u32 = 33;
+    /// VFR_HUD.
+    pub const VFR_HUD: u32 = 74;
+    /// POSITION_TARGET_GLOBAL_INT.
+    pub const POSITION_TARGET_GLOBAL_INT: u32 = 87;
+    /// BATTERY_STATUS.
+    pub const BATTERY_STATUS: u32 = 147;
+    /// AUTOPILOT_VERSION.
+    pub const AUTOPILOT_VERSION: u32 = 148;
+    /// EXTENDED_SYS_STATE.
+    pub const EXTENDED_SYS_STATE: u32 = 245;
+    /// HOME_POSITION.
+    pub const HOME_POSITION: u32 = 242;
+}
+
+/// The messages of an ArduPilot stream group (MAV_DATA_STREAM id), limited
+/// to those the emulator produces.
+pub fn ardupilot_group(stream: u8) -> &'static [u32] {
+    use ids::*;
+    match stream {
+        // EXTENDED_STATUS
+        2 => &[
+            SYS_STATUS,
+            GPS_RAW_INT,
+            POSITION_TARGET_GLOBAL_INT,
+            EXTENDED_SYS_STATE,
+        ],
+        // POSITION
+        6 => &[GLOBAL_POSITION_INT],
+        // EXTRA1
+        10 => &[ATTITUDE],
+        // EXTRA2
+        11 => &[VFR_HUD],
+        // EXTRA3
+        12 => &[SYSTEM_TIME, BATTERY_STATUS],
+        _ => &[],
+    }
+}
+
+/// Stream groups that MAV_DATA_STREAM_ALL (0) covers.
+pub const ALL_GROUPS: [u8; 5] = [2, 6, 10, 11, 12];
+
+/// Due times of the streamed messages.
+#[derive(Debug, Clone, Default)]
+pub struct Streams {
+    /// message id -> (interval s, next due s)
+    active: BTreeMap<u32, (f64, f64)>,
+}
+
+impl Streams {
+    /// Stream `id` every `interval` seconds from `now`; `None` stops it.
+    pub fn set(&mut self, id: u32, interval: Option<f64>, now: f64) {
+        match interval {
+            Some(i) if i > 0.0 && i.is_finite() => {
+                self.active.insert(id, (i, now));
+            }
+            _ => {
+                self.active.remove(&id);
+            }
+        }
+    }
+
+    /// Interval of `id`, if streamed.
+    pub fn interval(&self, id: u32) -> Option<f64> {
+        self.active.get(&id).map(|(i, _)| *i)
+    }
+
+    /// Ids due at `now`, rescheduled.
+    pub fn due(&mut self, now: f64) -> Vec<u32> {
+        let mut out = Vec::new();
+        for (id, (interval, next)) in self.active.iter_mut() {
+            if *next <= now + 1e-9 {
+                out.push(*id);
+                *next += *interval;
+                if *next < now {
+                    *next = now + *interval;
+                }
+            }
+        }
+        out
+    }
+
+    /// Earliest due time.
+    pub fn next_due(&self) -> Option<f64> {
+        self.active.values().map(|(_, n)| *n).min_by(f64::total_cmp)
+    }
+}

@@ -1,0 +1,201 @@
+//! The ArduCopter personality in virtual time, without sockets: the answers a
+//! real ArduCopter gives.
+
+use firewatch::emulator::arducopter::{mode, ArduCopter};
+use firewatch::model::GeoOrigin;
+use mavlink::dialects::ardupilotmega::{self as apm, MavCmd, MavMessage, MavResult};
+use mavlink::MavHeader;
+
+const GCS: MavHeader = MavHeader {
+    system_id: 255,
+    component_id: 190,
+    sequence: 0,
+};
+
+fn copter() -> ArduCopter {
+    ArduCopter::new(
+        1,
+        GeoOrigin {
+            lat: 35.1,
+            lon: -111.75,
+            alt_m: 2100.0,
+        },
+        1200.0,
+        0.0,
+    )
+}
+
+fn command(c: &mut ArduCopter, cmd: MavCmd, p: [f32; 7], now: f64) -> MavResult {
+    let msg = MavMessage::COMMAND_LONG(apm::COMMAND_LONG_DATA {
+        param1: p[0],
+        param2: p[1],
+        param3: p[2],
+        param4: p[3],
+        param5: p[4],
+        param6: p[5],
+        param7: p[6],
+        command: cmd,
+        target_system: 1,
+        target_component: 1,
+        confirmation: 0,
+    });
+    c.handle(&GCS, &msg, now);
+    let mut result = None;
+    while let Some(m) = c.poll_transmit() {
+        if let MavMessage::COMMAND_ACK(a) = m {
+            assert_eq!(a.command, cmd);
+            result = Some(a.result);
+        }
+    }
+    result.expect("every command is acknowledged")
+}
+
+fn run_to(c: &mut ArduCopter, t: f64) {
+    let mut now = 0.0f64;
+    while now < t {
+        now = (now + 0.1).min(t);
+        c.step(now);
+        while c.poll_transmit().is_some() {}
+    }
+}
+
+#[test]
+fn arming_waits_for_the_position_estimate() {
+    let mut c = copter();
+    c.step(0.5);
+    let texts: Vec<String> = std::iter::from_fn(|| c.poll_transmit())
+        .filter_map(|m| match m {
+            MavMessage::STATUSTEXT(t) => Some(t.text.to_str().unwrap_or("").to_owned()),
+            _ => None,
+        })
+        .collect();
+    assert!(!texts.is_empty());
+    let msg = MavMessage::COMMAND_LONG(apm::COMMAND_LONG_DATA {
+        param1: 1.0,
+        command: MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+        target_system: 1,
+        target_component: 1,
+        ..Default::default()
+    });
+    c.handle(&GCS, &msg, 0.5);
+    let out: Vec<MavMessage> = std::iter::from_fn(|| c.poll_transmit()).collect();
+    assert!(out.iter().any(
+        |m| matches!(m, MavMessage::COMMAND_ACK(a) if a.result == MavResult::MAV_RESULT_FAILED)
+    ));
+    assert!(out.iter().any(|m| matches!(m, MavMessage::STATUSTEXT(t) if t.text.to_str().unwrap_or("").starts_with("Arm: Need Position Estimate"))));
+    run_to(&mut c, 5.0);
+    assert_eq!(
+        command(
+            &mut c,
+            MavCmd::MAV_CMD_DO_SET_MODE,
+            [1.0, mode::GUIDED as f32, 0.0, 0.0, 0.0, 0.0, 0.0],
+            5.0
+        ),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+    assert_eq!(
+        command(
+            &mut c,
+            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+            [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            5.0
+        ),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+    assert!(c.armed());
+}
+
+#[test]
+fn do_orbit_is_unsupported_and_bad_parameters_are_denied() {
+    let mut c = copter();
+    run_to(&mut c, 5.0);
+    assert_eq!(
+        command(
+            &mut c,
+            MavCmd::MAV_CMD_DO_ORBIT,
+            [30.0, 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            5.0
+        ),
+        MavResult::MAV_RESULT_UNSUPPORTED
+    );
+    command(
+        &mut c,
+        MavCmd::MAV_CMD_DO_SET_MODE,
+        [1.0, mode::GUIDED as f32, 0.0, 0.0, 0.0, 0.0, 0.0],
+        5.0,
+    );
+    command(
+        &mut c,
+        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        5.0,
+    );
+    assert_eq!(
+        command(
+            &mut c,
+            MavCmd::MAV_CMD_NAV_TAKEOFF,
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, f32::NAN],
+            5.0
+        ),
+        MavResult::MAV_RESULT_DENIED
+    );
+    assert_eq!(
+        command(
+            &mut c,
+            MavCmd::MAV_CMD_DO_CHANGE_SPEED,
+            [0.0, f32::NAN, 0.0, 0.0, 0.0, 0.0, 0.0],
+            5.0
+        ),
+        MavResult::MAV_RESULT_DENIED
+    );
+    assert_eq!(
+        command(
+            &mut c,
+            MavCmd::MAV_CMD_NAV_TAKEOFF,
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 20.0],
+            5.0
+        ),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+}
+
+#[test]
+fn guided_takeoff_climbs_to_20_m_in_about_13_s_and_takeoff_in_flight_fails() {
+    let mut c = copter();
+    run_to(&mut c, 5.0);
+    command(
+        &mut c,
+        MavCmd::MAV_CMD_DO_SET_MODE,
+        [1.0, mode::GUIDED as f32, 0.0, 0.0, 0.0, 0.0, 0.0],
+        5.0,
+    );
+    command(
+        &mut c,
+        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        5.0,
+    );
+    command(
+        &mut c,
+        MavCmd::MAV_CMD_NAV_TAKEOFF,
+        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 20.0],
+        5.0,
+    );
+    let mut t = 5.0;
+    while c.position().z < 19.0 && t < 60.0 {
+        t += 0.1;
+        c.step(t);
+        while c.poll_transmit().is_some() {}
+    }
+    let climb = t - 5.0;
+    assert!((8.0..16.0).contains(&climb), "19 m after {climb:.1} s");
+    assert_eq!(
+        command(
+            &mut c,
+            MavCmd::MAV_CMD_NAV_TAKEOFF,
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 30.0],
+            t
+        ),
+        MavResult::MAV_RESULT_FAILED
+    );
+}
