@@ -50,6 +50,19 @@ const KNOWN_MODES: [u32; 8] = [
     mode::BRAKE,
 ];
 const FORCE_ARM: f32 = 21196.0;
+/// SERIAL0 stream-rate parameters and the stream group each sets.
+const SR_PARAMS: [(&str, u8); 5] = [
+    ("SR0_EXT_STAT", 2),
+    ("SR0_POSITION", 6),
+    ("SR0_EXTRA1", 10),
+    ("SR0_EXTRA2", 11),
+    ("SR0_EXTRA3", 12),
+];
+
+fn stream_group_of(param: &str) -> Option<u8> {
+    SR_PARAMS.iter().find(|(n, _)| *n == param).map(|(_, g)| *g)
+}
+
 /// Physics step, seconds (50 Hz and more, independent of the streams).
 pub const PHYSICS_DT: f64 = 0.02;
 
@@ -113,6 +126,13 @@ impl ArduCopter {
             ("BATT_LOW_MAH", 0.0, MAV_PARAM_TYPE_INT32),
             ("BATT_FS_LOW_ACT", 2.0, MAV_PARAM_TYPE_INT8),
             ("SIM_EKF_DELAY", 3.0, MAV_PARAM_TYPE_REAL32),
+            // Stream rates of SERIAL0 in Hz, per ArduPilot stream group;
+            // 0 on SITL's first port, so nothing streams until asked.
+            ("SR0_EXT_STAT", 0.0, MAV_PARAM_TYPE_INT16),
+            ("SR0_POSITION", 0.0, MAV_PARAM_TYPE_INT16),
+            ("SR0_EXTRA1", 0.0, MAV_PARAM_TYPE_INT16),
+            ("SR0_EXTRA2", 0.0, MAV_PARAM_TYPE_INT16),
+            ("SR0_EXTRA3", 0.0, MAV_PARAM_TYPE_INT16),
         ]);
         let mut c = ArduCopter {
             sysid,
@@ -264,6 +284,9 @@ impl ArduCopter {
                     .trim_end_matches('\0')
                     .to_owned();
                 if let Ok(i) = self.params.set(&name, p.param_value) {
+                    if let Some(g) = stream_group_of(&name) {
+                        self.set_group_rate(g, self.params.get(&name), now);
+                    }
                     self.param_value(i);
                 }
             }
@@ -274,12 +297,17 @@ impl ArduCopter {
                 } else {
                     vec![id]
                 };
-                let interval = (r.start_stop != 0 && r.req_message_rate > 0)
-                    .then(|| 1.0 / r.req_message_rate as f64);
+                let rate = if r.start_stop == 0 {
+                    0.0
+                } else {
+                    r.req_message_rate as f32
+                };
                 for g in groups {
-                    for m in ardupilot_group(g) {
-                        self.streams.set(*m, interval, now);
+                    // ArduPilot keeps the rate in the SRn_ parameter.
+                    if let Some(name) = SR_PARAMS.iter().find(|(_, gg)| *gg == g).map(|(n, _)| *n) {
+                        let _ = self.params.set(name, rate);
                     }
+                    self.set_group_rate(g, rate, now);
                 }
             }
             // Accepted only from the ground station SYSID_MYGCS names.
@@ -292,6 +320,13 @@ impl ArduCopter {
                 self.rc3 = Some((rc.chan3_raw, now));
             }
             _ => {}
+        }
+    }
+
+    fn set_group_rate(&mut self, group: u8, hz: f32, now: f64) {
+        let interval = (hz > 0.0).then(|| 1.0 / hz as f64);
+        for m in ardupilot_group(group) {
+            self.streams.set(*m, interval, now);
         }
     }
 

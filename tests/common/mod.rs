@@ -1,0 +1,107 @@
+//! Shared pieces of the interop tests: the emulator as a child process on a
+//! free loopback port, and the Python clients from the venv tests/run makes.
+
+#![allow(dead_code)]
+
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// A child process killed when dropped.
+pub struct Kill(pub Child);
+
+impl Drop for Kill {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// The venv's Python; panics (the test fails) when tests/run did not set it.
+pub fn python() -> String {
+    std::env::var("FIREWATCH_PYTHON").expect(
+        "FIREWATCH_PYTHON is not set: run the tests with tests/run, which installs pymavlink and MAVSDK in target/test-venv",
+    )
+}
+
+/// A TCP port free on loopback right now.
+pub fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// Start `firewatch emulate` with one vehicle on `port`; returns once it listens.
+pub fn emulator(profile: &str, port: u16, speedup: f64) -> Kill {
+    let mut emu = Kill(
+        Command::new(env!("CARGO_BIN_EXE_firewatch"))
+            .args([
+                "emulate",
+                "--profile",
+                profile,
+                "--vehicles",
+                "1",
+                "--bind",
+                "127.0.0.1",
+            ])
+            .args([
+                "--base-port",
+                &port.to_string(),
+                "--speedup",
+                &speedup.to_string(),
+            ])
+            .stdout(Stdio::piped())
+            .spawn()
+            .expect("start the emulator"),
+    );
+    let mut line = String::new();
+    BufReader::new(emu.0.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    assert!(line.contains(&port.to_string()), "emulator said: {line}");
+    emu
+}
+
+/// Run a script of tests/py with `args`; returns its standard output, and
+/// fails the test with everything it printed if it fails or overruns.
+pub fn run_script(script: &str, args: &[String], limit: Duration) -> String {
+    let py = python();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/py")
+        .join(script);
+    let mut client = Kill(
+        Command::new(&py)
+            .arg(&path)
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot run {py}: {e}")),
+    );
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = client.0.try_wait().unwrap() {
+            break s;
+        }
+        if start.elapsed() > limit {
+            break client
+                .0
+                .wait()
+                .unwrap_or_else(|_| panic!("{script} did not finish"));
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    let mut out = String::new();
+    std::io::Read::read_to_string(client.0.stdout.as_mut().unwrap(), &mut out).unwrap();
+    let mut err = String::new();
+    std::io::Read::read_to_string(client.0.stderr.as_mut().unwrap(), &mut err).unwrap();
+    assert!(
+        start.elapsed() <= limit,
+        "{script} overran {limit:?}:\n{out}\n{err}"
+    );
+    assert!(status.success(), "{script} failed:\n{out}\n{err}");
+    out
+}
