@@ -25,19 +25,7 @@ pub fn draw(
 ) -> Result<(), DrawError> {
     register_fonts();
     let size = (PANEL * panels.len().max(1) as u32, PANEL + 40);
-    let png = base.with_extension("png");
-    {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
-        render(&root, inst, panels).map_err(|e| DrawError::at(&png, e))?;
-        root.present().map_err(|e| DrawError::at(&png, e))?;
-    }
-    let svg = base.with_extension("svg");
-    {
-        let root = SVGBackend::new(&svg, size).into_drawing_area();
-        render(&root, inst, panels).map_err(|e| DrawError::at(&svg, e))?;
-        root.present().map_err(|e| DrawError::at(&svg, e))?;
-    }
-    Ok(())
+    png_and_svg!(base, size, |root| render(root, inst, panels))
 }
 
 type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;

@@ -64,19 +64,7 @@ pub fn position_stats(records: &[ScenarioRecord], method: Method) -> Vec<Positio
 /// Write `<base>.png` and `<base>.svg`.
 pub fn draw(records: &[ScenarioRecord], methods: &[Method], base: &Path) -> Result<(), DrawError> {
     register_fonts();
-    let png = base.with_extension("png");
-    {
-        let root = BitMapBackend::new(&png, (960, 560)).into_drawing_area();
-        render(&root, records, methods).map_err(|e| DrawError::at(&png, e))?;
-        root.present().map_err(|e| DrawError::at(&png, e))?;
-    }
-    let svg = base.with_extension("svg");
-    {
-        let root = SVGBackend::new(&svg, (960, 560)).into_drawing_area();
-        render(&root, records, methods).map_err(|e| DrawError::at(&svg, e))?;
-        root.present().map_err(|e| DrawError::at(&svg, e))?;
-    }
-    Ok(())
+    png_and_svg!(base, (960, 560), |root| render(root, records, methods))
 }
 
 fn colour(m: Method) -> RGBColor {

@@ -1,6 +1,28 @@
 //! Pictures (PNG and SVG), GeoJSON and JSON results. Everything here reads
 //! results of the core and writes files; nothing feeds back into the core.
 
+/// Render one picture to `<base>.png` and `<base>.svg` of `size` pixels:
+/// `$render` is called with each backend's root drawing area.
+macro_rules! png_and_svg {
+    ($base:expr, $size:expr, $render:expr) => {{
+        let png = $base.with_extension("png");
+        {
+            let root = plotters::prelude::BitMapBackend::new(&png, $size).into_drawing_area();
+            $render(&root).map_err(|e| $crate::report::DrawError::at(&png, e))?;
+            root.present()
+                .map_err(|e| $crate::report::DrawError::at(&png, e))?;
+        }
+        let svg = $base.with_extension("svg");
+        {
+            let root = plotters::prelude::SVGBackend::new(&svg, $size).into_drawing_area();
+            $render(&root).map_err(|e| $crate::report::DrawError::at(&svg, e))?;
+            root.present()
+                .map_err(|e| $crate::report::DrawError::at(&svg, e))?;
+        }
+        Ok(())
+    }};
+}
+
 pub mod fig3;
 pub mod fig4;
 pub mod geojson;

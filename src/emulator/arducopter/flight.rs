@@ -1,0 +1,178 @@
+//! ArduCopter's flight logic: the physics loop at 50 Hz, the setpoint of
+//! each mode (GUIDED, LOITER, RTL, LAND, CIRCLE), battery failsafe and the
+//! automatic disarm on the ground.
+
+// Deprecated commands and frames that real clients still send.
+#![allow(deprecated)]
+
+use mavlink::dialects::ardupilotmega::{self as apm, MavSeverity};
+
+use super::{mode, ArduCopter, RtlStage, PHYSICS_DT};
+use crate::emulator::multicopter::{Enu, Limits, Setpoint};
+use crate::emulator::streams::ids;
+use crate::emulator::telemetry;
+
+impl ArduCopter {
+    /// Advance the vehicle to `now` and queue what is due.
+    pub fn step(&mut self, now: f64) {
+        if self.dead {
+            return;
+        }
+        while self.last_step + PHYSICS_DT <= now {
+            self.last_step += PHYSICS_DT;
+            self.physics(self.last_step);
+            if self.dead {
+                return;
+            }
+        }
+        if self.last_heartbeat.is_none_or(|t| now - t >= 1.0) {
+            self.last_heartbeat = Some(now);
+            self.out.push_back(telemetry::heartbeat_copter(
+                self.mode,
+                self.armed,
+                self.system_status(now),
+            ));
+        }
+        if !self.pos_ready_sent && self.pos_ready(now) {
+            self.pos_ready_sent = true;
+            self.text(MavSeverity::MAV_SEVERITY_INFO, "EKF3 IMU0 is using GPS");
+            if let Some(m) = self.snapshot(now).message(ids::HOME_POSITION) {
+                self.out.push_back(m);
+            }
+        }
+        let snap = self.snapshot(now);
+        for id in self.streams.due(now) {
+            if let Some(m) = snap.message(id) {
+                self.out.push_back(m);
+            }
+        }
+    }
+
+    fn system_status(&self, now: f64) -> apm::MavState {
+        if !self.pos_ready(now) {
+            apm::MavState::MAV_STATE_BOOT
+        } else if self.failsafe {
+            apm::MavState::MAV_STATE_CRITICAL
+        } else if self.armed {
+            apm::MavState::MAV_STATE_ACTIVE
+        } else {
+            apm::MavState::MAV_STATE_STANDBY
+        }
+    }
+
+    fn physics(&mut self, now: f64) {
+        let lim = self.limits();
+        let flying = self.armed && !self.frame.on_ground();
+        let sp = if !self.armed {
+            Setpoint::Land { rate: 5.0 }
+        } else {
+            self.setpoint(&lim)
+        };
+        self.frame.step(PHYSICS_DT, sp, &lim);
+        self.battery
+            .drain(PHYSICS_DT, self.armed, flying, self.frame.vel.z);
+        if self.battery.empty() {
+            self.dead = true;
+            return;
+        }
+        if !self.failsafe && self.armed && self.battery.remaining() < 0.2 {
+            self.failsafe = true;
+            self.text(MavSeverity::MAV_SEVERITY_CRITICAL, "Battery 1 is low");
+            match self.params.get("BATT_FS_LOW_ACT") as i32 {
+                1 => {
+                    self.set_mode(mode::LAND, now);
+                }
+                2 => {
+                    self.set_mode(mode::RTL, now);
+                }
+                _ => {}
+            }
+        }
+        // Landed and armed: disarm after DISARM_DELAY (LAND and RTL at once).
+        let landed = self.frame.on_ground();
+        if self.armed && landed {
+            let since = *self.landed_since.get_or_insert(now);
+            let delay = if matches!(self.mode, mode::LAND | mode::RTL) && self.mode_landing_done() {
+                1.0
+            } else {
+                self.params.get("DISARM_DELAY") as f64
+            };
+            let taking_off =
+                self.target.is_some_and(|t| t.z > 0.5) && matches!(self.mode, mode::GUIDED);
+            if !taking_off && delay > 0.0 && now - since >= delay {
+                self.disarm("Disarming motors");
+            }
+        } else if !landed {
+            self.landed_since = None;
+        }
+    }
+
+    fn mode_landing_done(&self) -> bool {
+        self.mode == mode::LAND || self.rtl == RtlStage::Land
+    }
+
+    fn setpoint(&mut self, lim: &Limits) -> Setpoint {
+        match self.mode {
+            mode::GUIDED | mode::LOITER | mode::BRAKE | mode::AUTO => match self.target {
+                Some(t) if self.frame.on_ground() && t.z <= 0.5 => Setpoint::Hold,
+                Some(t) => Setpoint::Position(t),
+                None => Setpoint::Hold,
+            },
+            mode::LAND => Setpoint::Land {
+                rate: self.params.get("LAND_SPEED") as f64 / 100.0,
+            },
+            mode::RTL => {
+                let rtl_alt = (self.params.get("RTL_ALT") as f64 / 100.0).max(self.frame.pos.z);
+                match self.rtl {
+                    RtlStage::Climb => {
+                        if self.frame.pos.z >= rtl_alt - 0.5 || self.frame.on_ground() {
+                            self.rtl = RtlStage::Return;
+                        }
+                        Setpoint::Position(Enu::new(self.frame.pos.x, self.frame.pos.y, rtl_alt))
+                    }
+                    RtlStage::Return => {
+                        let over_home = Enu::new(0.0, 0.0, self.frame.pos.z);
+                        if Enu::new(self.frame.pos.x, self.frame.pos.y, 0.0).norm() < 1.0
+                            && self.frame.vel.norm() < 0.5
+                        {
+                            self.rtl = RtlStage::Land;
+                        }
+                        Setpoint::Position(over_home)
+                    }
+                    RtlStage::Land => Setpoint::Land {
+                        rate: self.params.get("LAND_SPEED") as f64 / 100.0,
+                    },
+                }
+            }
+            mode::CIRCLE => {
+                let Some((c, angle)) = self.circle else {
+                    return Setpoint::Hold;
+                };
+                let r = self.params.get("CIRCLE_RADIUS") as f64 / 100.0;
+                let rate = (self.params.get("CIRCLE_RATE") as f64).to_radians();
+                // Speed limited by the acceleration limit on the circle.
+                let w = rate.abs().min((lim.accel_mps2 / r.max(1.0)).sqrt());
+                let angle = angle + w * rate.signum() * PHYSICS_DT;
+                self.circle = Some((c, angle));
+                // Climb from the pilot's throttle: low stick (no RC) descends.
+                let throttle = self.rc3.map(|(v, _)| v).unwrap_or(1000);
+                let vz = if throttle < 1400 {
+                    -lim.descent_mps
+                } else if throttle > 1600 {
+                    self.params.get("PILOT_SPEED_UP") as f64 / 100.0
+                } else {
+                    0.0
+                };
+                let p = Enu::new(
+                    c.x + r * angle.sin(),
+                    c.y + r * angle.cos(),
+                    self.frame.pos.z,
+                );
+                let tangent = Enu::new(angle.cos(), -angle.sin(), 0.0) * (w * r * rate.signum());
+                let v = tangent + (p - self.frame.pos) * 1.5;
+                Setpoint::Velocity(Enu::new(v.x, v.y, vz))
+            }
+            _ => Setpoint::Hold,
+        }
+    }
+}

@@ -1,0 +1,380 @@
+//! The ArduCopter personality: modes, arming rules, commands and their
+//! COMMAND_ACK results, parameters, and the flight logic of GUIDED, LOITER,
+//! RTL, LAND and CIRCLE, as measured on ArduCopter SITL (docs/emulator.md).
+//! Pure: `handle(header, msg, now)`, `step(now)`, `poll_transmit()`.
+
+// Real clients (pymavlink, MAVProxy) still send SET_MODE and
+// REQUEST_DATA_STREAM, and ArduPilot answers them: handle what is deprecated.
+#![allow(deprecated)]
+
+use std::collections::VecDeque;
+
+use mavlink::dialects::ardupilotmega::{self as apm, MavCmd, MavMessage, MavResult, MavSeverity};
+use mavlink::MavHeader;
+
+mod commands;
+mod flight;
+
+use super::battery::Battery;
+use super::multicopter::{Enu, Limits, Multicopter};
+use super::params::Params;
+use super::streams::{ardupilot_group, Streams, ALL_GROUPS};
+use super::telemetry::Snapshot;
+use crate::model::GeoOrigin;
+
+/// ArduCopter custom modes.
+pub mod mode {
+    /// STABILIZE.
+    pub const STABILIZE: u32 = 0;
+    /// AUTO.
+    pub const AUTO: u32 = 3;
+    /// GUIDED.
+    pub const GUIDED: u32 = 4;
+    /// LOITER.
+    pub const LOITER: u32 = 5;
+    /// RTL.
+    pub const RTL: u32 = 6;
+    /// CIRCLE.
+    pub const CIRCLE: u32 = 7;
+    /// LAND.
+    pub const LAND: u32 = 9;
+    /// BRAKE.
+    pub const BRAKE: u32 = 17;
+}
+
+const KNOWN_MODES: [u32; 8] = [
+    mode::STABILIZE,
+    mode::AUTO,
+    mode::GUIDED,
+    mode::LOITER,
+    mode::RTL,
+    mode::CIRCLE,
+    mode::LAND,
+    mode::BRAKE,
+];
+const FORCE_ARM: f32 = 21196.0;
+/// SERIAL0 stream-rate parameters and the stream group each sets.
+const SR_PARAMS: [(&str, u8); 5] = [
+    ("SR0_EXT_STAT", 2),
+    ("SR0_POSITION", 6),
+    ("SR0_EXTRA1", 10),
+    ("SR0_EXTRA2", 11),
+    ("SR0_EXTRA3", 12),
+];
+
+fn stream_group_of(param: &str) -> Option<u8> {
+    SR_PARAMS.iter().find(|(n, _)| *n == param).map(|(_, g)| *g)
+}
+
+/// Physics step, seconds (50 Hz and more, independent of the streams).
+pub const PHYSICS_DT: f64 = 0.02;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum RtlStage {
+    Climb,
+    Return,
+    Land,
+}
+
+/// One emulated ArduCopter.
+#[derive(Debug)]
+pub struct ArduCopter {
+    sysid: u8,
+    home: GeoOrigin,
+    boot_at: f64,
+    last_step: f64,
+    last_heartbeat: Option<f64>,
+    /// Parameters.
+    pub params: Params,
+    mode: u32,
+    armed: bool,
+    frame: Multicopter,
+    battery: Battery,
+    target: Option<Enu>,
+    rtl: RtlStage,
+    circle: Option<(Enu, f64)>,
+    rc3: Option<(u16, f64)>,
+    landed_since: Option<f64>,
+    failsafe: bool,
+    dead: bool,
+    pos_ready_sent: bool,
+    streams: Streams,
+    out: VecDeque<MavMessage>,
+}
+
+impl ArduCopter {
+    /// A copter with system id `sysid` standing at `home`, booted at `now`,
+    /// with `flight_time_s` of battery.
+    pub fn new(sysid: u8, home: GeoOrigin, flight_time_s: f64, now: f64) -> ArduCopter {
+        use apm::MavParamType::*;
+        let params = Params::new(&[
+            ("SYSID_THISMAV", sysid as f32, MAV_PARAM_TYPE_INT16),
+            ("SYSID_MYGCS", 255.0, MAV_PARAM_TYPE_INT16),
+            ("WPNAV_SPEED", 1000.0, MAV_PARAM_TYPE_REAL32),
+            ("WPNAV_SPEED_UP", 250.0, MAV_PARAM_TYPE_REAL32),
+            ("WPNAV_SPEED_DN", 150.0, MAV_PARAM_TYPE_REAL32),
+            ("WPNAV_ACCEL", 250.0, MAV_PARAM_TYPE_REAL32),
+            ("CIRCLE_RADIUS", 1000.0, MAV_PARAM_TYPE_REAL32),
+            ("CIRCLE_RATE", 20.0, MAV_PARAM_TYPE_REAL32),
+            ("RTL_ALT", 1500.0, MAV_PARAM_TYPE_INT32),
+            ("LAND_SPEED", 50.0, MAV_PARAM_TYPE_INT16),
+            ("PILOT_SPEED_UP", 250.0, MAV_PARAM_TYPE_INT16),
+            ("PILOT_SPEED_DN", 0.0, MAV_PARAM_TYPE_INT16),
+            ("DISARM_DELAY", 10.0, MAV_PARAM_TYPE_INT8),
+            (
+                "BATT_CAPACITY",
+                Battery::capacity_mah(flight_time_s) as f32,
+                MAV_PARAM_TYPE_INT32,
+            ),
+            ("BATT_LOW_MAH", 0.0, MAV_PARAM_TYPE_INT32),
+            ("BATT_FS_LOW_ACT", 2.0, MAV_PARAM_TYPE_INT8),
+            ("SIM_EKF_DELAY", 3.0, MAV_PARAM_TYPE_REAL32),
+            // Stream rates of SERIAL0 in Hz, per ArduPilot stream group;
+            // 0 on SITL's first port, so nothing streams until asked.
+            ("SR0_EXT_STAT", 0.0, MAV_PARAM_TYPE_INT16),
+            ("SR0_POSITION", 0.0, MAV_PARAM_TYPE_INT16),
+            ("SR0_EXTRA1", 0.0, MAV_PARAM_TYPE_INT16),
+            ("SR0_EXTRA2", 0.0, MAV_PARAM_TYPE_INT16),
+            ("SR0_EXTRA3", 0.0, MAV_PARAM_TYPE_INT16),
+        ]);
+        let mut c = ArduCopter {
+            sysid,
+            home,
+            boot_at: now,
+            last_step: now,
+            last_heartbeat: None,
+            params,
+            mode: mode::STABILIZE,
+            armed: false,
+            frame: Multicopter::default(),
+            battery: Battery::new(flight_time_s),
+            target: None,
+            rtl: RtlStage::Climb,
+            circle: None,
+            rc3: None,
+            landed_since: None,
+            failsafe: false,
+            dead: false,
+            pos_ready_sent: false,
+            streams: Streams::default(),
+            out: VecDeque::new(),
+        };
+        c.text(
+            MavSeverity::MAV_SEVERITY_INFO,
+            "ArduCopter V4.7.0-dev (emulated)",
+        );
+        c
+    }
+
+    /// System id.
+    pub fn sysid(&self) -> u8 {
+        self.sysid
+    }
+
+    /// False once the battery is empty: the vehicle is down and silent.
+    pub fn alive(&self) -> bool {
+        !self.dead
+    }
+
+    /// Current custom mode.
+    pub fn mode(&self) -> u32 {
+        self.mode
+    }
+
+    /// Armed state.
+    pub fn armed(&self) -> bool {
+        self.armed
+    }
+
+    /// Position from home, metres east/north/up.
+    pub fn position(&self) -> Enu {
+        self.frame.pos
+    }
+
+    fn pos_ready(&self, now: f64) -> bool {
+        now - self.boot_at >= self.params.get("SIM_EKF_DELAY") as f64
+    }
+
+    fn limits(&self) -> Limits {
+        Limits {
+            speed_mps: self.params.get("WPNAV_SPEED") as f64 / 100.0,
+            climb_mps: self.params.get("WPNAV_SPEED_UP") as f64 / 100.0,
+            descent_mps: self.params.get("WPNAV_SPEED_DN") as f64 / 100.0,
+            accel_mps2: self.params.get("WPNAV_ACCEL") as f64 / 100.0,
+        }
+    }
+
+    fn text(&mut self, severity: MavSeverity, s: &str) {
+        self.out
+            .push_back(MavMessage::STATUSTEXT(apm::STATUSTEXT_DATA {
+                severity,
+                text: s.into(),
+                id: 0,
+                chunk_seq: 0,
+            }));
+    }
+
+    fn ack(&mut self, command: MavCmd, result: MavResult, header: &MavHeader) {
+        self.out
+            .push_back(MavMessage::COMMAND_ACK(apm::COMMAND_ACK_DATA {
+                command,
+                result,
+                progress: 0,
+                result_param2: 0,
+                target_system: header.system_id as u8,
+                target_component: header.component_id,
+            }));
+    }
+
+    fn for_me(&self, target_system: u8) -> bool {
+        target_system == self.sysid || target_system == 0
+    }
+
+    /// A frame arrived at `now` (sim seconds).
+    pub fn handle(&mut self, header: &MavHeader, msg: &MavMessage, now: f64) {
+        if self.dead {
+            return;
+        }
+        match msg {
+            MavMessage::SET_MODE(m) if self.for_me(m.target_system) => {
+                // SET_MODE has no COMMAND_ACK on ArduPilot 4.x beyond the
+                // one for MAV_CMD_DO_SET_MODE; the heartbeat shows the result.
+                self.set_mode(m.custom_mode, now);
+            }
+            MavMessage::COMMAND_LONG(c) if self.for_me(c.target_system) => {
+                let p = [
+                    c.param1, c.param2, c.param3, c.param4, c.param5, c.param6, c.param7,
+                ];
+                let r = self.command(c.command, p, None, now);
+                self.ack(c.command, r, header);
+            }
+            MavMessage::COMMAND_INT(c) if self.for_me(c.target_system) => {
+                let p = [
+                    c.param1, c.param2, c.param3, c.param4, c.x as f32, c.y as f32, c.z,
+                ];
+                let r = self.command(c.command, p, Some((c.x, c.y, c.z)), now);
+                self.ack(c.command, r, header);
+            }
+            MavMessage::SET_POSITION_TARGET_GLOBAL_INT(t) if self.for_me(t.target_system) => {
+                self.position_target(t);
+            }
+            MavMessage::PARAM_REQUEST_LIST(p) if self.for_me(p.target_system) => {
+                for i in 0..self.params.len() {
+                    self.param_value(i);
+                }
+            }
+            MavMessage::PARAM_REQUEST_READ(p) if self.for_me(p.target_system) => {
+                let name = p
+                    .param_id
+                    .to_str()
+                    .unwrap_or("")
+                    .trim_end_matches('\0')
+                    .to_owned();
+                let i = if p.param_index >= 0 {
+                    Some(p.param_index as usize)
+                } else {
+                    self.params.find(&name)
+                };
+                if let Some(i) = i.filter(|i| *i < self.params.len()) {
+                    self.param_value(i);
+                }
+            }
+            MavMessage::PARAM_SET(p) if self.for_me(p.target_system) => {
+                let name = p
+                    .param_id
+                    .to_str()
+                    .unwrap_or("")
+                    .trim_end_matches('\0')
+                    .to_owned();
+                if let Ok(i) = self.params.set(&name, p.param_value) {
+                    if let Some(g) = stream_group_of(&name) {
+                        self.set_group_rate(g, self.params.get(&name), now);
+                    }
+                    self.param_value(i);
+                }
+            }
+            MavMessage::REQUEST_DATA_STREAM(r) if self.for_me(r.target_system) => {
+                let id = r.req_stream_id as u8;
+                let groups: Vec<u8> = if id == 0 {
+                    ALL_GROUPS.to_vec()
+                } else {
+                    vec![id]
+                };
+                let rate = if r.start_stop == 0 {
+                    0.0
+                } else {
+                    r.req_message_rate as f32
+                };
+                for g in groups {
+                    // ArduPilot keeps the rate in the SRn_ parameter.
+                    if let Some(name) = SR_PARAMS.iter().find(|(_, gg)| *gg == g).map(|(n, _)| *n) {
+                        let _ = self.params.set(name, rate);
+                    }
+                    self.set_group_rate(g, rate, now);
+                }
+            }
+            // Accepted only from the ground station SYSID_MYGCS names.
+            MavMessage::RC_CHANNELS_OVERRIDE(rc)
+                if self.for_me(rc.target_system)
+                    && header.system_id as f32 == self.params.get("SYSID_MYGCS")
+                    && rc.chan3_raw != 0
+                    && rc.chan3_raw != u16::MAX =>
+            {
+                self.rc3 = Some((rc.chan3_raw, now));
+            }
+            _ => {}
+        }
+    }
+
+    fn set_group_rate(&mut self, group: u8, hz: f32, now: f64) {
+        let interval = (hz > 0.0).then(|| 1.0 / hz as f64);
+        for m in ardupilot_group(group) {
+            self.streams.set(*m, interval, now);
+        }
+    }
+
+    fn param_value(&mut self, i: usize) {
+        let Some(p) = self.params.at(i) else { return };
+        self.out
+            .push_back(MavMessage::PARAM_VALUE(apm::PARAM_VALUE_DATA {
+                param_value: p.value,
+                param_count: self.params.len() as u16,
+                param_index: i as u16,
+                param_id: p.name.into(),
+                param_type: p.kind,
+            }));
+    }
+
+    /// What the telemetry builders need.
+    pub fn snapshot(&self, now: f64) -> Snapshot {
+        let ready = self.pos_ready(now);
+        Snapshot {
+            sysid: self.sysid,
+            boot_ms: ((now - self.boot_at) * 1000.0).max(0.0) as u32,
+            now_s: now,
+            home: self.home,
+            pos: self.frame.pos,
+            vel: self.frame.vel,
+            yaw: self.frame.yaw,
+            position_ready: ready,
+            armed: self.armed,
+            on_ground: self.frame.on_ground(),
+            battery: self.battery.clone(),
+            target: (self.mode == mode::GUIDED).then_some(self.target).flatten(),
+            capabilities: 0xFBEF,
+            vehicle_type: apm::MavType::MAV_TYPE_QUADROTOR,
+        }
+    }
+
+    /// Next frame to send (from component 1).
+    pub fn poll_transmit(&mut self) -> Option<MavMessage> {
+        self.out.pop_front()
+    }
+
+    /// When `step` next has something to do.
+    pub fn poll_timeout(&self) -> f64 {
+        let hb = self.last_heartbeat.map_or(self.last_step, |t| t + 1.0);
+        let streams = self.streams.next_due().unwrap_or(f64::INFINITY);
+        (self.last_step + PHYSICS_DT).min(hb).min(streams)
+    }
+}

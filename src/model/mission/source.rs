@@ -1,0 +1,71 @@
+//! Where a field stands in the mission text: line and column of a byte
+//! offset, of a dotted field, and the field at a line.
+
+/// 1-based line and column of a byte offset.
+pub(super) fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.len() - before.rfind('\n').map(|i| i + 1).unwrap_or(0) + 1;
+    (line, column)
+}
+
+/// Line and column of a dotted field (`table.key`) in the source; the table's
+/// header line (or 0) when the key is absent.
+pub(super) fn locate(text: &str, field: &str) -> (usize, usize) {
+    let (table, key) = field.rsplit_once('.').unwrap_or(("", field));
+    let mut current = String::new();
+    let mut table_line = (0, 0);
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.trim_start();
+        let indent = raw.len() - line.len();
+        if let Some(h) = line.strip_prefix('[') {
+            current = header(h);
+            if current == table && table_line.0 == 0 {
+                table_line = (i + 1, indent + 1);
+            }
+            continue;
+        }
+        let on_table = current == table || current.starts_with(&format!("{table}."));
+        if on_table && key_of(line) == Some(key) {
+            return (i + 1, indent + 1);
+        }
+    }
+    table_line
+}
+
+/// The dotted field whose key is on `line` (1-based), if any.
+pub(super) fn field_at(text: &str, line: usize) -> Option<String> {
+    let mut current = String::new();
+    for (i, raw) in text.lines().enumerate() {
+        let l = raw.trim_start();
+        if let Some(h) = l.strip_prefix('[') {
+            current = header(h);
+        } else if i + 1 == line {
+            let key = key_of(l)?;
+            return Some(if current.is_empty() {
+                key.to_owned()
+            } else {
+                format!("{current}.{key}")
+            });
+        }
+        if i + 1 >= line {
+            break;
+        }
+    }
+    None
+}
+
+fn header(h: &str) -> String {
+    h.trim_start_matches('[')
+        .split(']')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_owned()
+}
+
+fn key_of(line: &str) -> Option<&str> {
+    let (k, _) = line.split_once('=')?;
+    let k = k.trim();
+    (!k.is_empty() && !k.starts_with('#')).then_some(k)
+}

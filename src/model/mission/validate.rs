@@ -1,0 +1,247 @@
+//! Range checks of a parsed mission: every value usable, with a message that
+//! names the field and what would be accepted.
+
+use super::{Mission, ResourceKind, Uniform, MAX_PROPERTIES, MAX_RESOURCES};
+
+impl Mission {
+    /// Check every value; on failure the dotted field and what is wrong.
+    pub(super) fn validate(&self) -> Result<(), (String, String)> {
+        let bad = |f: &str, m: String| Err((f.to_owned(), m));
+        let m = &self.mission;
+        if !(m.mission_time_s.is_finite() && m.mission_time_s > 0.0) {
+            return bad(
+                "mission.mission_time_s",
+                format!("must be > 0 seconds, got {}", m.mission_time_s),
+            );
+        }
+        if m.runs == 0 {
+            return bad("mission.runs", "must be at least 1".into());
+        }
+        if !(self.field.size_m.is_finite() && self.field.size_m > 0.0) {
+            return bad(
+                "field.size_m",
+                format!("must be > 0 metres, got {}", self.field.size_m),
+            );
+        }
+        let o = &self.field.origin;
+        if !(o.lat.abs() <= 85.0 && o.lon.abs() <= 180.0) {
+            return bad(
+                "field.origin",
+                format!(
+                    "lat must be within +-85 and lon within +-180 degrees, got {}, {}",
+                    o.lat, o.lon
+                ),
+            );
+        }
+        let f = &self.fire;
+        if f.vertices < 5 {
+            return bad(
+                "fire.vertices",
+                format!(
+                    "a non-convex fire needs at least 5 vertices, got {}",
+                    f.vertices
+                ),
+            );
+        }
+        if !(f.mean_radius_m > 0.0 && f.mean_radius_m < self.field.size_m / 2.0) {
+            return bad(
+                "fire.mean_radius_m",
+                format!(
+                    "must be in (0, field.size_m / 2 = {}), got {}",
+                    self.field.size_m / 2.0,
+                    f.mean_radius_m
+                ),
+            );
+        }
+        if !(0.0..=0.9).contains(&f.irregularity) {
+            return bad(
+                "fire.irregularity",
+                format!("must be in [0, 0.9], got {}", f.irregularity),
+            );
+        }
+        let c = &self.coalitions;
+        if c.count == 0 || c.count > 64 {
+            return bad(
+                "coalitions.count",
+                format!("must be 1..=64, got {}", c.count),
+            );
+        }
+        if c.sectors == 0 || c.sectors > 32 {
+            return bad(
+                "coalitions.sectors",
+                format!("must be 1..=32, got {}", c.sectors),
+            );
+        }
+        if !(c.radius_m > 0.0 && c.radius_m.is_finite()) {
+            return bad(
+                "coalitions.radius_m",
+                format!("must be > 0 metres, got {}", c.radius_m),
+            );
+        }
+        if !(0.0..=1.0).contains(&c.min_overlap) {
+            return bad(
+                "coalitions.min_overlap",
+                format!("is a fraction in [0, 1], got {}", c.min_overlap),
+            );
+        }
+        if !(c.orbit_radius_m > 0.0 && c.orbit_radius_m < c.radius_m) {
+            return bad(
+                "coalitions.orbit_radius_m",
+                format!(
+                    "must be in (0, coalitions.radius_m), got {}",
+                    c.orbit_radius_m
+                ),
+            );
+        }
+        let props = self.property_names();
+        let res = self.resource_names();
+        for t in &c.tasks {
+            for (k, v) in &t.properties {
+                if !props.contains(k) {
+                    return bad(
+                        "coalitions.tasks",
+                        format!("property `{k}` is not one of followers.properties {props:?}"),
+                    );
+                }
+                if v.is_nan() || *v < 0.0 {
+                    return bad(
+                        "coalitions.tasks",
+                        format!("property `{k}` must be >= 0, got {v}"),
+                    );
+                }
+            }
+            for (k, v) in &t.resources {
+                if !res.contains(k) {
+                    return bad(
+                        "coalitions.tasks",
+                        format!("resource `{k}` is not one of followers.resources {res:?}"),
+                    );
+                }
+                if v.is_nan() || *v <= 0.0 {
+                    return bad(
+                        "coalitions.tasks",
+                        format!("resource `{k}` must be > 0, got {v}"),
+                    );
+                }
+            }
+        }
+        let l = &self.leaders;
+        if l.speed_mps.is_nan() || l.speed_mps <= 0.0 {
+            return bad(
+                "leaders.speed_mps",
+                format!("must be > 0 m/s, got {}", l.speed_mps),
+            );
+        }
+        if l.loiter_radius_m.is_nan() || l.loiter_radius_m <= 0.0 {
+            return bad(
+                "leaders.loiter_radius_m",
+                format!("must be > 0 metres, got {}", l.loiter_radius_m),
+            );
+        }
+        let fl = &self.followers;
+        if fl.count == 0 || fl.count > 250 {
+            return bad(
+                "followers.count",
+                format!("must be 1..=250 (MAVLink system ids), got {}", fl.count),
+            );
+        }
+        if fl.count + c.count > 254 {
+            return bad(
+                "followers.count",
+                "followers plus leaders must fit in 254 MAVLink system ids".into(),
+            );
+        }
+        if fl.properties.len() > MAX_PROPERTIES {
+            return bad(
+                "followers.properties",
+                format!(
+                    "at most {MAX_PROPERTIES} properties fit in a swarm message, got {}",
+                    fl.properties.len()
+                ),
+            );
+        }
+        if fl.resources.len() > MAX_RESOURCES {
+            return bad(
+                "followers.resources",
+                format!(
+                    "at most {MAX_RESOURCES} extra resources fit in a swarm message, got {}",
+                    fl.resources.len()
+                ),
+            );
+        }
+        check_range("followers.speed_mps", fl.speed_mps, f64::MIN_POSITIVE)?;
+        check_range(
+            "followers.flight_time_s",
+            fl.flight_time_s,
+            f64::MIN_POSITIVE,
+        )?;
+        for p in &fl.properties {
+            check_range("followers.properties", p.range, 0.0)?;
+        }
+        for r in &fl.resources {
+            match r.kind {
+                ResourceKind::Consumable => match r.range {
+                    Some(u) => check_range("followers.resources", u, 0.0)?,
+                    None => {
+                        return bad(
+                            "followers.resources",
+                            format!("consumable `{}` needs `range`", r.name),
+                        )
+                    }
+                },
+                ResourceKind::NonConsumable => match r.probability {
+                    Some(p) if (0.0..=1.0).contains(&p) => {}
+                    _ => {
+                        return bad(
+                            "followers.resources",
+                            format!("non-consumable `{}` needs `probability` in [0, 1]", r.name),
+                        )
+                    }
+                },
+            }
+        }
+        let n = &self.network;
+        check_range("network.latency_ms", n.latency_ms, 0.0)?;
+        if !(0.0..1.0).contains(&n.loss) {
+            return bad("network.loss", format!("must be in [0, 1), got {}", n.loss));
+        }
+        if !(0.0..1.0).contains(&n.duplicate) {
+            return bad(
+                "network.duplicate",
+                format!("must be in [0, 1), got {}", n.duplicate),
+            );
+        }
+        if n.radio_range_m.is_nan() || n.radio_range_m < 0.0 {
+            return bad(
+                "network.radio_range_m",
+                format!("must be >= 0 (0 = unlimited), got {}", n.radio_range_m),
+            );
+        }
+        let p = &self.protocol;
+        for (name, v) in [
+            ("protocol.response_window_s", p.response_window_s),
+            ("protocol.bid_window_s", p.bid_window_s),
+            ("protocol.retransmit_s", p.retransmit_s),
+            ("protocol.settle_s", p.settle_s),
+            ("protocol.auction_epsilon_m", p.auction_epsilon_m),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return bad(name, format!("must be > 0, got {v}"));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn check_range(field: &str, u: Uniform, lowest: f64) -> Result<(), (String, String)> {
+    if !(u.min.is_finite() && u.max.is_finite() && u.min >= lowest && u.max >= u.min) {
+        return Err((
+            field.to_owned(),
+            format!(
+                "needs finite min <= max with min >= {lowest}, got [{}, {}]",
+                u.min, u.max
+            ),
+        ));
+    }
+    Ok(())
+}
