@@ -13,15 +13,13 @@ use std::path::Path;
 use std::time::Instant;
 
 use firewatch::coalition::evaluate::{evaluate, EvalOptions};
-use firewatch::coalition::placement::Placement;
 use firewatch::coalition::protocol::network::LinkModel;
 use firewatch::coalition::protocol::run::{run, Distributed, RunConfig};
 use firewatch::coalition::protocol::{Time, Timing};
-use firewatch::coalition::sectors::sector_points;
 use firewatch::coalition::value::Requirement;
-use firewatch::coalition::{centralized, Coalition, Instance};
+use firewatch::coalition::{centralized, Instance};
 use firewatch::model::mission::{ProtocolSection, Uniform};
-use firewatch::model::{FireZone, Follower, GeoOrigin, Identity, Mission, Scenario, Vec2};
+use firewatch::model::{Follower, GeoOrigin, Identity, Mission, Vec2};
 use rand::{RngExt, SeedableRng};
 
 const FIELD: f64 = 100_000.0;
@@ -41,20 +39,7 @@ fn synthetic(coalitions: usize, sectors: usize, followers: usize, seed: u64) -> 
         resources: vec![],
         mission_time_s: 900.0,
     };
-    let coalitions: Vec<Coalition> = (0..coalitions)
-        .map(|id| {
-            let centre = pt();
-            Coalition {
-                id,
-                centre,
-                radius_m: 900.0,
-                overlap: 1.0,
-                priority: 80,
-                requirement: requirement.clone(),
-                sectors: sector_points(centre, 900.0, sectors),
-            }
-        })
-        .collect();
+    let centres: Vec<Vec2> = (0..coalitions).map(|_| pt()).collect();
     let followers = (0..followers)
         .map(|id| Follower {
             id,
@@ -64,39 +49,21 @@ fn synthetic(coalitions: usize, sectors: usize, followers: usize, seed: u64) -> 
             identity: Identity::default(),
         })
         .collect();
-    let placement = Placement {
-        centres: coalitions.iter().map(|c| c.centre).collect(),
-        overlaps: vec![1.0; coalitions.len()],
-        min_separation_m: 0.0,
-        target: 0.8,
-        moves: 0,
+    let origin = GeoOrigin {
+        lat: 35.0,
+        lon: -111.0,
+        alt_m: 0.0,
     };
-    let fire = FireZone {
-        vertices: vec![
-            Vec2::new(0.0, 0.0),
-            Vec2::new(FIELD, 0.0),
-            Vec2::new(FIELD, FIELD),
-            Vec2::new(0.0, FIELD),
-        ],
-    };
-    let scenario = Scenario {
-        seed,
-        field_m: FIELD,
-        origin: GeoOrigin {
-            lat: 35.0,
-            lon: -111.0,
-            alt_m: 0.0,
-        },
-        mission_time_s: 900.0,
-        fire,
+    Instance::placed(
+        FIELD,
+        origin,
         followers,
-    };
-    Instance {
-        scenario,
-        coalitions,
-        placement,
-        orbit_radius_m: 30.0,
-    }
+        &centres,
+        900.0,
+        sectors,
+        requirement,
+        30.0,
+    )
 }
 
 fn write_matrix(path: &Path, rows: usize, cols: usize, cost: &[f64]) -> std::io::Result<()> {

@@ -2,14 +2,12 @@
 //! a brute force over every partial assignment.
 
 use firewatch::coalition::evaluate::{evaluate, EvalOptions};
-use firewatch::coalition::placement::Placement;
 use firewatch::coalition::protocol::network::LinkModel;
 use firewatch::coalition::protocol::Timing;
-use firewatch::coalition::sectors::sector_points;
 use firewatch::coalition::value::{Requirement, Score};
-use firewatch::coalition::{centralized, Assigned, Assignment, Coalition, Instance};
+use firewatch::coalition::{centralized, Assigned, Assignment, Instance};
 use firewatch::model::mission::{ProtocolSection, Uniform};
-use firewatch::model::{FireZone, Follower, GeoOrigin, Identity, Scenario, Vec2};
+use firewatch::model::{Follower, GeoOrigin, Identity, Vec2};
 use proptest::prelude::*;
 
 const FIELD: f64 = 4_000.0;
@@ -61,56 +59,26 @@ fn instance(s: &Small) -> Instance {
         resources: vec![],
         mission_time_s: 300.0,
     };
-    let coalitions: Vec<Coalition> = s
+    let centres: Vec<Vec2> = s
         .coalitions
         .iter()
-        .enumerate()
-        .map(|(id, (x, y))| {
-            let centre = Vec2::new(*x, *y);
-            Coalition {
-                id,
-                centre,
-                radius_m: 300.0,
-                overlap: 1.0,
-                priority: 50 + id as u8,
-                requirement: requirement.clone(),
-                sectors: sector_points(centre, 300.0, s.sectors),
-            }
-        })
+        .map(|(x, y)| Vec2::new(*x, *y))
         .collect();
-    let placement = Placement {
-        centres: coalitions.iter().map(|c| c.centre).collect(),
-        overlaps: vec![1.0; coalitions.len()],
-        min_separation_m: 0.0,
-        target: 0.8,
-        moves: 0,
+    let origin = GeoOrigin {
+        lat: 35.0,
+        lon: -111.0,
+        alt_m: 0.0,
     };
-    let fire = FireZone {
-        vertices: vec![
-            Vec2::new(0.0, 0.0),
-            Vec2::new(FIELD, 0.0),
-            Vec2::new(FIELD, FIELD),
-            Vec2::new(0.0, FIELD),
-        ],
-    };
-    let scenario = Scenario {
-        seed: 0,
-        field_m: FIELD,
-        origin: GeoOrigin {
-            lat: 35.0,
-            lon: -111.0,
-            alt_m: 0.0,
-        },
-        mission_time_s: 300.0,
-        fire,
+    Instance::placed(
+        FIELD,
+        origin,
         followers,
-    };
-    Instance {
-        scenario,
-        coalitions,
-        placement,
-        orbit_radius_m: 20.0,
-    }
+        &centres,
+        300.0,
+        s.sectors,
+        requirement,
+        20.0,
+    )
 }
 
 /// The lexicographic optimum by trying every partial assignment.

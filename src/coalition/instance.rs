@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::placement::{place, Placement};
 use super::sectors::{sector_points, SectorPoint};
 use super::value::Requirement;
-use crate::model::{Follower, Mission, Scenario, Vec2};
+use crate::model::{FireZone, Follower, GeoOrigin, Mission, Scenario, Vec2};
 
 /// One coalition: a leader's zone over the fire.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -83,6 +83,65 @@ impl Instance {
             coalitions,
             placement,
             orbit_radius_m: c.orbit_radius_m,
+        }
+    }
+
+    /// An instance whose coalitions are already placed at `centres`, over a
+    /// fire that covers the whole square field of side `field_m`: synthetic
+    /// studies, tests and benchmarks.
+    #[allow(clippy::too_many_arguments)]
+    pub fn placed(
+        field_m: f64,
+        origin: GeoOrigin,
+        followers: Vec<Follower>,
+        centres: &[Vec2],
+        radius_m: f64,
+        sectors: usize,
+        requirement: Requirement,
+        orbit_radius_m: f64,
+    ) -> Instance {
+        let coalitions: Vec<Coalition> = centres
+            .iter()
+            .enumerate()
+            .map(|(id, centre)| Coalition {
+                id,
+                centre: *centre,
+                radius_m,
+                overlap: 1.0,
+                priority: 100,
+                requirement: requirement.clone(),
+                sectors: sector_points(*centre, radius_m, sectors),
+            })
+            .collect();
+        let placement = Placement {
+            centres: centres.to_vec(),
+            overlaps: vec![1.0; centres.len()],
+            min_separation_m: 0.0,
+            target: 0.0,
+            moves: 0,
+        };
+        let corners = [
+            (0.0, 0.0),
+            (field_m, 0.0),
+            (field_m, field_m),
+            (0.0, field_m),
+        ];
+        let fire = FireZone {
+            vertices: corners.iter().map(|(x, y)| Vec2::new(*x, *y)).collect(),
+        };
+        let scenario = Scenario {
+            seed: 0,
+            field_m,
+            origin,
+            mission_time_s: requirement.mission_time_s,
+            fire,
+            followers,
+        };
+        Instance {
+            scenario,
+            coalitions,
+            placement,
+            orbit_radius_m,
         }
     }
 

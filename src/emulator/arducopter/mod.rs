@@ -62,6 +62,11 @@ const SR_PARAMS: [(&str, u8); 5] = [
     ("SR0_EXTRA3", 12),
 ];
 
+/// A parameter name from its fixed-size, NUL-padded MAVLink field.
+fn param_name(id: &mavlink::types::CharArray<16>) -> String {
+    id.to_str().unwrap_or("").trim_end_matches('\0').to_owned()
+}
+
 fn stream_group_of(param: &str) -> Option<u8> {
     SR_PARAMS.iter().find(|(n, _)| *n == param).map(|(_, g)| *g)
 }
@@ -264,12 +269,7 @@ impl ArduCopter {
                 }
             }
             MavMessage::PARAM_REQUEST_READ(p) if self.for_me(p.target_system) => {
-                let name = p
-                    .param_id
-                    .to_str()
-                    .unwrap_or("")
-                    .trim_end_matches('\0')
-                    .to_owned();
+                let name = param_name(&p.param_id);
                 let i = if p.param_index >= 0 {
                     Some(p.param_index as usize)
                 } else {
@@ -280,12 +280,7 @@ impl ArduCopter {
                 }
             }
             MavMessage::PARAM_SET(p) if self.for_me(p.target_system) => {
-                let name = p
-                    .param_id
-                    .to_str()
-                    .unwrap_or("")
-                    .trim_end_matches('\0')
-                    .to_owned();
+                let name = param_name(&p.param_id);
                 if let Ok(i) = self.params.set(&name, p.param_value) {
                     if let Some(g) = stream_group_of(&name) {
                         self.set_group_rate(g, self.params.get(&name), now);
