@@ -42,6 +42,16 @@ pub struct EmulateArgs {
     /// Battery flight time, seconds.
     #[arg(long, default_value_t = 1200.0)]
     flight_time: f64,
+    /// Set a parameter at boot, NAME=VALUE (repeatable), like a SITL
+    /// defaults file; e.g. SR0_POSITION=10 streams positions at 10 Hz.
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    params: Vec<String>,
+    /// Print every 5 s: frames per second, largest wake-up lag, CPU per vehicle.
+    #[arg(long)]
+    stats: bool,
+    /// Stop after this many seconds of wall time (default: run until Ctrl-C).
+    #[arg(long)]
+    duration: Option<f64>,
 }
 
 fn parse_home(s: &str) -> Result<GeoOrigin, CliError> {
@@ -62,11 +72,11 @@ fn parse_home(s: &str) -> Result<GeoOrigin, CliError> {
 
 pub(super) fn run(a: EmulateArgs) -> Result<(), CliError> {
     let home = parse_home(&a.home)?;
-    if a.vehicles == 0 || a.vehicles > 250 {
-        return Err(CliError::Usage(format!(
-            "--vehicles must be 1..=250, got {}",
-            a.vehicles
-        )));
+    if a.vehicles == 0 {
+        return Err(CliError::Usage("--vehicles must be at least 1".into()));
+    }
+    if a.vehicles > 255 {
+        eprintln!("warning: more than 255 vehicles: MAVLink system ids repeat (instance i has id i % 255 + 1)");
     }
     if !(a.speedup > 0.0 && a.speedup.is_finite()) {
         return Err(CliError::Usage(format!(
@@ -81,6 +91,23 @@ pub(super) fn run(a: EmulateArgs) -> Result<(), CliError> {
         )));
     }
     let Profile::Arducopter = a.profile;
+    let mut params = Vec::new();
+    for p in &a.params {
+        let parsed = p.split_once('=').and_then(|(n, v)| {
+            v.trim()
+                .parse::<f32>()
+                .ok()
+                .map(|v| (n.trim().to_owned(), v))
+        });
+        match parsed {
+            Some(kv) => params.push(kv),
+            None => {
+                return Err(CliError::Usage(format!(
+                    "--param {p}: expected NAME=VALUE with a number"
+                )))
+            }
+        }
+    }
     let cfg = FleetConfig {
         vehicles: a.vehicles,
         home,
@@ -89,6 +116,7 @@ pub(super) fn run(a: EmulateArgs) -> Result<(), CliError> {
         bind: a.bind,
         base_port: a.base_port,
         flight_time_s: a.flight_time,
+        params,
     };
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
@@ -100,15 +128,67 @@ pub(super) fn run(a: EmulateArgs) -> Result<(), CliError> {
             .await
             .map_err(|e| CliError::Usage(e.to_string()))?;
         for (i, addr) in fleet.addrs.iter().enumerate() {
-            println!("vehicle {} (system id {}): tcp:{addr}", i, i + 1);
+            println!("vehicle {} (system id {}): tcp:{addr}", i, i % 255 + 1);
         }
         use std::io::Write;
         let _ = std::io::stdout().flush();
-        tokio::signal::ctrl_c()
-            .await
-            .context("cannot wait for Ctrl-C")?;
+        if a.stats {
+            tokio::spawn(print_stats(fleet.stats.clone()));
+        }
+        match a.duration {
+            Some(d) if d > 0.0 => tokio::time::sleep(std::time::Duration::from_secs_f64(d)).await,
+            _ => tokio::signal::ctrl_c()
+                .await
+                .context("cannot wait for Ctrl-C")?,
+        }
         let _ = stop_tx.send(true);
         fleet.join().await.context("a vehicle task failed")?;
         Ok(())
     })
+}
+
+/// CPU seconds this process used so far (user + system), from /proc.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are the
+    // 14th and 15th fields, in clock ticks of 1/100 s on Linux.
+    let rest = stat.rsplit_once(')')?.1;
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+async fn print_stats(stats: Vec<std::sync::Arc<crate::emulate::tcp::LinkStats>>) {
+    use std::sync::atomic::Ordering;
+    let n = stats.len() as f64;
+    let total = |f: &dyn Fn(&crate::emulate::tcp::LinkStats) -> u64| {
+        stats.iter().map(|s| f(s)).sum::<u64>()
+    };
+    let mut last = (
+        tokio::time::Instant::now(),
+        total(&|s| s.produced.load(Ordering::Relaxed)),
+        cpu_seconds().unwrap_or(0.0),
+    );
+    loop {
+        tokio::time::sleep(std::time::Duration::from_secs(5)).await;
+        let now = tokio::time::Instant::now();
+        let produced = total(&|s| s.produced.load(Ordering::Relaxed));
+        let cpu = cpu_seconds().unwrap_or(0.0);
+        let wall = now.duration_since(last.0).as_secs_f64();
+        let lag = stats
+            .iter()
+            .map(|s| s.max_lag_us.swap(0, Ordering::Relaxed))
+            .max()
+            .unwrap_or(0);
+        let dropped = total(&|s| s.dropped.load(Ordering::Relaxed));
+        println!(
+            "stats: {:.0} frames/s, largest wake-up lag {:.1} ms, CPU {:.1} % of a core ({:.1} µs per vehicle per second), {} undecodable frames dropped",
+            (produced - last.1) as f64 / wall,
+            lag as f64 / 1000.0,
+            (cpu - last.2) / wall * 100.0,
+            (cpu - last.2) / wall / n * 1e6,
+            dropped
+        );
+        last = (now, produced, cpu);
+    }
 }

@@ -1,6 +1,6 @@
 //! `firewatch emulate`'s IO shell: one tokio runtime serving every emulated
 //! vehicle on the ports ArduPilot SITL uses (TCP 5760 + 10 * i for instance
-//! i, system id i + 1), in simulated time that runs `speedup` times faster
+//! i, system id i + 1, repeating past 255), in simulated time that runs `speedup` times faster
 //! than the wall. The vehicles themselves are the pure [`crate::emulator`].
 
 pub mod clock;
@@ -35,6 +35,8 @@ pub struct FleetConfig {
     pub base_port: u16,
     /// Battery flight time, seconds.
     pub flight_time_s: f64,
+    /// Parameters set at boot, like a SITL defaults file.
+    pub params: Vec<(String, f32)>,
 }
 
 /// Why the fleet could not start.
@@ -49,6 +51,14 @@ pub enum EmulateError {
         instance: usize,
         /// Cause.
         source: std::io::Error,
+    },
+    /// A boot parameter does not exist or has a bad value.
+    #[error("--param {name}: {source}")]
+    Param {
+        /// The parameter.
+        name: String,
+        /// Why.
+        source: crate::emulator::params::ParamError,
     },
     /// Too many vehicles for the port range.
     #[error("{vehicles} vehicles from port {base} do not fit below port 65536")]
@@ -103,7 +113,16 @@ impl Fleet {
                 lon,
                 alt_m: cfg.home.alt_m,
             };
-            let vehicle = ArduCopter::new((i + 1) as u8, home, cfg.flight_time_s, clock.now());
+            let mut vehicle =
+                ArduCopter::new((i % 255 + 1) as u8, home, cfg.flight_time_s, clock.now());
+            for (name, value) in &cfg.params {
+                vehicle
+                    .set_param(name, *value, clock.now())
+                    .map_err(|source| EmulateError::Param {
+                        name: name.clone(),
+                        source,
+                    })?;
+            }
             let stats = Arc::new(LinkStats::default());
             fleet.addrs.push(listener.local_addr().unwrap_or(addr));
             fleet.stats.push(stats.clone());

@@ -25,6 +25,11 @@ pub struct LinkStats {
     pub dropped: AtomicU64,
     /// Frames sent (to each client).
     pub sent: AtomicU64,
+    /// Frames the vehicle produced (whether or not a client listened).
+    pub produced: AtomicU64,
+    /// Largest delay of a wake-up behind its simulated schedule, µs of wall
+    /// time: how far the runtime falls behind when overloaded.
+    pub max_lag_us: AtomicU64,
 }
 
 /// Serve `vehicle` on `listener` until `shutdown` turns true.
@@ -42,6 +47,7 @@ pub async fn serve(
         let now = clock.now();
         vehicle.step(now);
         while let Some(msg) = vehicle.poll_transmit() {
+            stats.produced.fetch_add(1, Ordering::Relaxed);
             let header = MavHeader {
                 system_id: vehicle.sysid() as _,
                 component_id: 1,
@@ -70,7 +76,10 @@ pub async fn serve(
         }
         let wake = clock.wall(vehicle.poll_timeout());
         tokio::select! {
-            _ = tokio::time::sleep_until(wake) => {}
+            _ = tokio::time::sleep_until(wake) => {
+                let lag = tokio::time::Instant::now().saturating_duration_since(wake).as_micros() as u64;
+                stats.max_lag_us.fetch_max(lag, Ordering::Relaxed);
+            }
             Some((h, m)) = in_rx.recv() => vehicle.handle(&h, &m, clock.now()),
             accepted = listener.accept() => {
                 let (stream, peer) = accepted?;

@@ -96,9 +96,4 @@ impl Streams {
         }
         out
     }
-
-    /// Earliest due time.
-    pub fn next_due(&self) -> Option<f64> {
-        self.active.values().map(|(_, n)| *n).min_by(f64::total_cmp)
-    }
 }

@@ -18,33 +18,43 @@ impl ArduCopter {
         if self.dead {
             return;
         }
+        if self.last_heartbeat.is_none() {
+            self.emit_due(now);
+        }
+        // Telemetry is due in simulated time: at a high speedup one wake-up
+        // covers many physics ticks, each with its own messages.
         while self.last_step + PHYSICS_DT <= now {
             self.last_step += PHYSICS_DT;
             self.physics(self.last_step);
             if self.dead {
                 return;
             }
+            self.emit_due(self.last_step);
         }
-        if self.last_heartbeat.is_none_or(|t| now - t >= 1.0) {
-            self.last_heartbeat = Some(now);
+    }
+
+    /// Queue the heartbeat, events and streamed messages due at `t`.
+    fn emit_due(&mut self, t: f64) {
+        if self.last_heartbeat.is_none_or(|h| t - h >= 1.0 - 1e-9) {
+            self.last_heartbeat = Some(t);
             self.out.push_back(telemetry::heartbeat_copter(
                 self.mode,
                 self.armed,
-                self.system_status(now),
+                self.system_status(t),
             ));
         }
-        if !self.pos_ready_sent && self.pos_ready(now) {
+        if !self.pos_ready_sent && self.pos_ready(t) {
             self.pos_ready_sent = true;
             self.text(MavSeverity::MAV_SEVERITY_INFO, "EKF3 IMU0 is using GPS");
-            if let Some(m) = self.snapshot(now).message(ids::HOME_POSITION) {
+            if let Some(m) = self.snapshot(t).message(ids::HOME_POSITION) {
                 self.out.push_back(m);
             }
         }
-        let snap = self.snapshot(now);
-        for id in self.streams.due(now) {
-            if let Some(m) = snap.message(id) {
-                self.out.push_back(m);
-            }
+        let due = self.streams.due(t);
+        if !due.is_empty() {
+            let snap = self.snapshot(t);
+            self.out
+                .extend(due.into_iter().filter_map(|id| snap.message(id)));
         }
     }
 

@@ -17,7 +17,7 @@ mod flight;
 
 use super::battery::Battery;
 use super::multicopter::{Enu, Limits, Multicopter};
-use super::params::Params;
+use super::params::{ParamError, Params};
 use super::streams::{ardupilot_group, Streams, ALL_GROUPS};
 use super::telemetry::Snapshot;
 use crate::model::GeoOrigin;
@@ -280,11 +280,7 @@ impl ArduCopter {
                 }
             }
             MavMessage::PARAM_SET(p) if self.for_me(p.target_system) => {
-                let name = param_name(&p.param_id);
-                if let Ok(i) = self.params.set(&name, p.param_value) {
-                    if let Some(g) = stream_group_of(&name) {
-                        self.set_group_rate(g, self.params.get(&name), now);
-                    }
+                if let Ok(i) = self.set_param(&param_name(&p.param_id), p.param_value, now) {
                     self.param_value(i);
                 }
             }
@@ -319,6 +315,16 @@ impl ArduCopter {
             }
             _ => {}
         }
+    }
+
+    /// Set a parameter as PARAM_SET does (stream-rate parameters start their
+    /// streams); returns its index.
+    pub fn set_param(&mut self, name: &str, value: f32, now: f64) -> Result<usize, ParamError> {
+        let i = self.params.set(name, value)?;
+        if let Some(g) = stream_group_of(name) {
+            self.set_group_rate(g, self.params.get(name), now);
+        }
+        Ok(i)
     }
 
     fn set_group_rate(&mut self, group: u8, hz: f32, now: f64) {
@@ -368,8 +374,7 @@ impl ArduCopter {
 
     /// When `step` next has something to do.
     pub fn poll_timeout(&self) -> f64 {
-        let hb = self.last_heartbeat.map_or(self.last_step, |t| t + 1.0);
-        let streams = self.streams.next_due().unwrap_or(f64::INFINITY);
-        (self.last_step + PHYSICS_DT).min(hb).min(streams)
+        // Everything happens on physics ticks.
+        self.last_step + PHYSICS_DT
     }
 }
