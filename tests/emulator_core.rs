@@ -1,7 +1,7 @@
 //! The ArduCopter personality in virtual time, without sockets: the answers a
 //! real ArduCopter gives.
 
-use firewatch::emulator::arducopter::{mode, ArduCopter};
+use firewatch::emulator::arducopter::{mode, ArduCopter, VehicleFault};
 use firewatch::model::GeoOrigin;
 use mavlink::dialects::ardupilotmega::{self as apm, MavCmd, MavMessage, MavResult};
 use mavlink::MavHeader;
@@ -197,5 +197,82 @@ fn guided_takeoff_climbs_to_20_m_in_about_13_s_and_takeoff_in_flight_fails() {
             t
         ),
         MavResult::MAV_RESULT_FAILED
+    );
+}
+
+fn airborne(t: f64) -> ArduCopter {
+    let mut c = copter();
+    run_to(&mut c, 5.0);
+    command(
+        &mut c,
+        MavCmd::MAV_CMD_DO_SET_MODE,
+        [1.0, mode::GUIDED as f32, 0.0, 0.0, 0.0, 0.0, 0.0],
+        5.0,
+    );
+    command(
+        &mut c,
+        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        5.0,
+    );
+    command(
+        &mut c,
+        MavCmd::MAV_CMD_NAV_TAKEOFF,
+        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 20.0],
+        5.0,
+    );
+    let mut now = 5.0;
+    while now < t {
+        now += 0.1;
+        c.step(now);
+        while c.poll_transmit().is_some() {}
+    }
+    assert!(c.position().z > 15.0);
+    c
+}
+
+#[test]
+fn a_dead_vehicle_is_silent() {
+    let mut c = airborne(20.0);
+    c.inject(VehicleFault::Die);
+    c.step(25.0);
+    assert!(!c.alive());
+    assert!(c.poll_transmit().is_none());
+}
+
+#[test]
+fn a_fast_draining_battery_triggers_the_rtl_failsafe() {
+    let mut c = airborne(20.0);
+    c.inject(VehicleFault::BatteryDrain(100.0));
+    let mut now = 20.0;
+    while c.mode() != mode::RTL && now < 40.0 {
+        now += 0.1;
+        c.step(now);
+        while c.poll_transmit().is_some() {}
+    }
+    assert_eq!(
+        c.mode(),
+        mode::RTL,
+        "still in mode {} at {now:.1} s",
+        c.mode()
+    );
+}
+
+#[test]
+fn gps_loss_in_flight_lands() {
+    let mut c = airborne(20.0);
+    c.inject(VehicleFault::GpsLost);
+    assert_eq!(c.mode(), mode::LAND);
+    let mut now = 20.0;
+    while c.armed() && now < 120.0 {
+        now += 0.1;
+        c.step(now);
+        while c.poll_transmit().is_some() {}
+    }
+    assert!(
+        c.position().z < 0.1 && !c.armed(),
+        "at {:.1} m, armed {}",
+        c.position().z,
+        c.armed()
     );
 }

@@ -5,6 +5,7 @@ use std::net::IpAddr;
 use anyhow::Context;
 
 use super::CliError;
+use crate::emulate::faults::Fault;
 use crate::emulate::{Fleet, FleetConfig};
 use crate::model::GeoOrigin;
 
@@ -46,6 +47,10 @@ pub struct EmulateArgs {
     /// defaults file; e.g. SR0_POSITION=10 streams positions at 10 Hz.
     #[arg(long = "param", value_name = "NAME=VALUE")]
     params: Vec<String>,
+    /// Inject a fault, T:INSTANCE:KIND[:ARG] in simulated seconds (repeatable):
+    /// die, battery:K (drains K times faster), gps, link:SECONDS, loss:PERCENT.
+    #[arg(long = "fault", value_name = "T:INSTANCE:KIND[:ARG]")]
+    faults: Vec<String>,
     /// Print every 5 s: frames per second, largest wake-up lag, CPU per vehicle.
     #[arg(long)]
     stats: bool,
@@ -117,6 +122,12 @@ pub(super) fn run(a: EmulateArgs) -> Result<(), CliError> {
         base_port: a.base_port,
         flight_time_s: a.flight_time,
         params,
+        faults: a
+            .faults
+            .iter()
+            .map(|f| Fault::parse(f))
+            .collect::<Result<_, _>>()
+            .map_err(CliError::Usage)?,
     };
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()

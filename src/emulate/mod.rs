@@ -4,6 +4,7 @@
 //! than the wall. The vehicles themselves are the pure [`crate::emulator`].
 
 pub mod clock;
+pub mod faults;
 pub mod tcp;
 
 use std::net::{IpAddr, SocketAddr};
@@ -37,6 +38,8 @@ pub struct FleetConfig {
     pub flight_time_s: f64,
     /// Parameters set at boot, like a SITL defaults file.
     pub params: Vec<(String, f32)>,
+    /// Faults to inject.
+    pub faults: Vec<faults::Fault>,
 }
 
 /// Why the fleet could not start.
@@ -59,6 +62,14 @@ pub enum EmulateError {
         name: String,
         /// Why.
         source: crate::emulator::params::ParamError,
+    },
+    /// A fault names an instance that does not exist.
+    #[error("--fault for instance {instance}, but only {vehicles} vehicles run")]
+    FaultInstance {
+        /// The instance.
+        instance: usize,
+        /// Vehicles running.
+        vehicles: usize,
     },
     /// Too many vehicles for the port range.
     #[error("{vehicles} vehicles from port {base} do not fit below port 65536")]
@@ -89,6 +100,12 @@ impl Fleet {
             return Err(EmulateError::Ports {
                 vehicles: cfg.vehicles,
                 base: cfg.base_port,
+            });
+        }
+        if let Some(f) = cfg.faults.iter().find(|f| f.instance >= cfg.vehicles) {
+            return Err(EmulateError::FaultInstance {
+                instance: f.instance,
+                vehicles: cfg.vehicles,
             });
         }
         let clock = SimClock::new(cfg.speedup);
@@ -126,11 +143,19 @@ impl Fleet {
             let stats = Arc::new(LinkStats::default());
             fleet.addrs.push(listener.local_addr().unwrap_or(addr));
             fleet.stats.push(stats.clone());
+            let mut faults: Vec<(f64, faults::FaultKind)> = cfg
+                .faults
+                .iter()
+                .filter(|f| f.instance == i)
+                .map(|f| (f.at_s, f.kind))
+                .collect();
+            faults.sort_by(|a, b| a.0.total_cmp(&b.0));
             fleet.tasks.push(tokio::spawn(tcp::serve(
                 vehicle,
                 listener,
                 clock,
                 stats,
+                faults,
                 shutdown.clone(),
             )));
         }

@@ -13,7 +13,10 @@ use tokio::io::AsyncWriteExt;
 use tokio::net::TcpListener;
 use tokio::sync::{mpsc, watch};
 
+use rand::{RngExt, SeedableRng};
+
 use super::clock::SimClock;
+use super::faults::FaultKind;
 use crate::emulator::arducopter::ArduCopter;
 
 /// Counters of one vehicle's link.
@@ -27,6 +30,8 @@ pub struct LinkStats {
     pub sent: AtomicU64,
     /// Frames the vehicle produced (whether or not a client listened).
     pub produced: AtomicU64,
+    /// Frames lost to an injected link fault (either direction).
+    pub lost: AtomicU64,
     /// Largest delay of a wake-up behind its simulated schedule, µs of wall
     /// time: how far the runtime falls behind when overloaded.
     pub max_lag_us: AtomicU64,
@@ -38,16 +43,23 @@ pub async fn serve(
     listener: TcpListener,
     clock: SimClock,
     stats: Arc<LinkStats>,
+    faults: Vec<(f64, FaultKind)>,
     mut shutdown: watch::Receiver<bool>,
 ) -> std::io::Result<()> {
     let (in_tx, mut in_rx) = mpsc::channel::<(MavHeader, MavMessage)>(1024);
     let mut clients: Vec<mpsc::Sender<Arc<Vec<u8>>>> = Vec::new();
     let mut seq: u8 = 0;
+    let mut link = LinkFaults::new(vehicle.sysid(), faults);
     loop {
         let now = clock.now();
+        link.apply_due(&mut vehicle, now);
         vehicle.step(now);
         while let Some(msg) = vehicle.poll_transmit() {
             stats.produced.fetch_add(1, Ordering::Relaxed);
+            if link.drops(now) {
+                stats.lost.fetch_add(1, Ordering::Relaxed);
+                continue;
+            }
             let header = MavHeader {
                 system_id: vehicle.sysid() as _,
                 component_id: 1,
@@ -80,7 +92,14 @@ pub async fn serve(
                 let lag = tokio::time::Instant::now().saturating_duration_since(wake).as_micros() as u64;
                 stats.max_lag_us.fetch_max(lag, Ordering::Relaxed);
             }
-            Some((h, m)) = in_rx.recv() => vehicle.handle(&h, &m, clock.now()),
+            Some((h, m)) = in_rx.recv() => {
+                let now = clock.now();
+                if link.drops(now) {
+                    stats.lost.fetch_add(1, Ordering::Relaxed);
+                } else {
+                    vehicle.handle(&h, &m, now);
+                }
+            }
             accepted = listener.accept() => {
                 let (stream, peer) = accepted?;
                 clients.push(spawn_client(stream, peer, in_tx.clone(), stats.clone()));
@@ -129,4 +148,43 @@ fn spawn_client(
         }
     });
     tx
+}
+
+/// Injected faults of one vehicle and the state of its link.
+struct LinkFaults {
+    pending: std::collections::VecDeque<(f64, FaultKind)>,
+    down_until: f64,
+    loss: f64,
+    rng: rand::rngs::ChaCha8Rng,
+}
+
+impl LinkFaults {
+    fn new(sysid: u8, faults: Vec<(f64, FaultKind)>) -> LinkFaults {
+        LinkFaults {
+            pending: faults.into(),
+            down_until: f64::NEG_INFINITY,
+            loss: 0.0,
+            rng: rand::rngs::ChaCha8Rng::seed_from_u64(sysid as u64),
+        }
+    }
+
+    /// Apply the faults due at `now`.
+    fn apply_due(&mut self, vehicle: &mut ArduCopter, now: f64) {
+        while self.pending.front().is_some_and(|(t, _)| *t <= now) {
+            let Some((t, kind)) = self.pending.pop_front() else {
+                break;
+            };
+            tracing::info!(sysid = vehicle.sysid(), at = t, ?kind, "fault injected");
+            match kind {
+                FaultKind::Vehicle(f) => vehicle.inject(f),
+                FaultKind::LinkDown(s) => self.down_until = t + s,
+                FaultKind::Loss(p) => self.loss = p,
+            }
+        }
+    }
+
+    /// True when a frame at `now` is lost.
+    fn drops(&mut self, now: f64) -> bool {
+        now < self.down_until || (self.loss > 0.0 && self.rng.random_bool(self.loss))
+    }
 }

@@ -81,6 +81,17 @@ enum RtlStage {
     Land,
 }
 
+/// A fault injected into a vehicle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum VehicleFault {
+    /// The vehicle goes down and stops answering.
+    Die,
+    /// The battery drains this many times faster.
+    BatteryDrain(f64),
+    /// GPS lost: no position estimate; a flying copter lands (EKF failsafe).
+    GpsLost,
+}
+
 /// One emulated ArduCopter.
 #[derive(Debug)]
 pub struct ArduCopter {
@@ -102,6 +113,7 @@ pub struct ArduCopter {
     landed_since: Option<f64>,
     failsafe: bool,
     dead: bool,
+    gps_lost: bool,
     pos_ready_sent: bool,
     streams: Streams,
     out: VecDeque<MavMessage>,
@@ -160,6 +172,7 @@ impl ArduCopter {
             landed_since: None,
             failsafe: false,
             dead: false,
+            gps_lost: false,
             pos_ready_sent: false,
             streams: Streams::default(),
             out: VecDeque::new(),
@@ -197,7 +210,26 @@ impl ArduCopter {
     }
 
     fn pos_ready(&self, now: f64) -> bool {
-        now - self.boot_at >= self.params.get("SIM_EKF_DELAY") as f64
+        !self.gps_lost && now - self.boot_at >= self.params.get("SIM_EKF_DELAY") as f64
+    }
+
+    /// Inject a vehicle fault.
+    pub fn inject(&mut self, fault: VehicleFault) {
+        match fault {
+            VehicleFault::Die => self.dead = true,
+            VehicleFault::BatteryDrain(k) => self.battery.drain_factor = k.max(0.0),
+            VehicleFault::GpsLost => {
+                self.gps_lost = true;
+                self.text(
+                    MavSeverity::MAV_SEVERITY_CRITICAL,
+                    "EKF Failsafe: changed to LAND Mode",
+                );
+                if self.armed && !self.frame.on_ground() {
+                    self.mode = mode::LAND;
+                    self.failsafe = true;
+                }
+            }
+        }
     }
 
     fn limits(&self) -> Limits {
