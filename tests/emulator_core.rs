@@ -161,26 +161,7 @@ fn do_orbit_is_unsupported_and_bad_parameters_are_denied() {
 
 #[test]
 fn guided_takeoff_climbs_to_20_m_in_about_13_s_and_takeoff_in_flight_fails() {
-    let mut c = copter();
-    run_to(&mut c, 5.0);
-    command(
-        &mut c,
-        MavCmd::MAV_CMD_DO_SET_MODE,
-        [1.0, mode::GUIDED as f32, 0.0, 0.0, 0.0, 0.0, 0.0],
-        5.0,
-    );
-    command(
-        &mut c,
-        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
-        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-        5.0,
-    );
-    command(
-        &mut c,
-        MavCmd::MAV_CMD_NAV_TAKEOFF,
-        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 20.0],
-        5.0,
-    );
+    let mut c = taking_off();
     let mut t = 5.0;
     while c.position().z < 19.0 && t < 60.0 {
         t += 0.1;
@@ -200,7 +181,8 @@ fn guided_takeoff_climbs_to_20_m_in_about_13_s_and_takeoff_in_flight_fails() {
     );
 }
 
-fn airborne(t: f64) -> ArduCopter {
+/// A copter that was just told, at 5 s, to take off to 20 m in GUIDED.
+fn taking_off() -> ArduCopter {
     let mut c = copter();
     run_to(&mut c, 5.0);
     command(
@@ -221,6 +203,11 @@ fn airborne(t: f64) -> ArduCopter {
         [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 20.0],
         5.0,
     );
+    c
+}
+
+fn airborne(t: f64) -> ArduCopter {
+    let mut c = taking_off();
     let mut now = 5.0;
     while now < t {
         now += 0.1;
