@@ -10,8 +10,9 @@
 use std::time::Instant;
 
 use firewatch::emulator::arducopter::{mode, ArduCopter};
+use firewatch::emulator::command_long;
 use firewatch::model::GeoOrigin;
-use mavlink::dialects::ardupilotmega::{self as apm, MavCmd, MavMessage};
+use mavlink::dialects::ardupilotmega::MavCmd;
 use mavlink::{MavHeader, MavlinkVersion};
 
 const GCS: MavHeader = MavHeader {
@@ -21,19 +22,7 @@ const GCS: MavHeader = MavHeader {
 };
 
 fn cmd(c: &mut ArduCopter, command: MavCmd, p: [f32; 7], now: f64) {
-    let m = MavMessage::COMMAND_LONG(apm::COMMAND_LONG_DATA {
-        param1: p[0],
-        param2: p[1],
-        param3: p[2],
-        param4: p[3],
-        param5: p[4],
-        param6: p[5],
-        param7: p[6],
-        command,
-        target_system: c.sysid(),
-        target_component: 1,
-        confirmation: 0,
-    });
+    let m = command_long(c.sysid(), command, p);
     c.handle(&GCS, &m, now);
 }
 

@@ -2,8 +2,9 @@
 //! real ArduCopter gives.
 
 use firewatch::emulator::arducopter::{mode, ArduCopter, VehicleFault};
+use firewatch::emulator::command_long;
 use firewatch::model::GeoOrigin;
-use mavlink::dialects::ardupilotmega::{self as apm, MavCmd, MavMessage, MavResult};
+use mavlink::dialects::ardupilotmega::{MavCmd, MavMessage, MavResult};
 use mavlink::MavHeader;
 
 const GCS: MavHeader = MavHeader {
@@ -26,20 +27,7 @@ fn copter() -> ArduCopter {
 }
 
 fn command(c: &mut ArduCopter, cmd: MavCmd, p: [f32; 7], now: f64) -> MavResult {
-    let msg = MavMessage::COMMAND_LONG(apm::COMMAND_LONG_DATA {
-        param1: p[0],
-        param2: p[1],
-        param3: p[2],
-        param4: p[3],
-        param5: p[4],
-        param6: p[5],
-        param7: p[6],
-        command: cmd,
-        target_system: 1,
-        target_component: 1,
-        confirmation: 0,
-    });
-    c.handle(&GCS, &msg, now);
+    c.handle(&GCS, &command_long(1, cmd, p), now);
     let mut result = None;
     while let Some(m) = c.poll_transmit() {
         if let MavMessage::COMMAND_ACK(a) = m {
@@ -70,14 +58,12 @@ fn arming_waits_for_the_position_estimate() {
         })
         .collect();
     assert!(!texts.is_empty());
-    let msg = MavMessage::COMMAND_LONG(apm::COMMAND_LONG_DATA {
-        param1: 1.0,
-        command: MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
-        target_system: 1,
-        target_component: 1,
-        ..Default::default()
-    });
-    c.handle(&GCS, &msg, 0.5);
+    let arm = command_long(
+        1,
+        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    );
+    c.handle(&GCS, &arm, 0.5);
     let out: Vec<MavMessage> = std::iter::from_fn(|| c.poll_transmit()).collect();
     assert!(out.iter().any(
         |m| matches!(m, MavMessage::COMMAND_ACK(a) if a.result == MavResult::MAV_RESULT_FAILED)

@@ -16,3 +16,23 @@ pub mod multicopter;
 pub mod params;
 pub mod streams;
 pub mod telemetry;
+
+use mavlink::dialects::ardupilotmega::{self as apm, MavCmd, MavMessage};
+
+/// A COMMAND_LONG for component 1 of `target_system` with params 1-7, as a
+/// ground station sends it (confirmation 0).
+pub fn command_long(target_system: u8, command: MavCmd, p: [f32; 7]) -> MavMessage {
+    MavMessage::COMMAND_LONG(apm::COMMAND_LONG_DATA {
+        param1: p[0],
+        param2: p[1],
+        param3: p[2],
+        param4: p[3],
+        param5: p[4],
+        param6: p[5],
+        param7: p[6],
+        command,
+        target_system,
+        target_component: 1,
+        confirmation: 0,
+    })
+}
