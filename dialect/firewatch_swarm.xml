@@ -24,7 +24,10 @@
   coalitions); the companion is component 191 (MAV_COMP_ID_ONBOARD_COMPUTER).
   `leader` fields hold coalition indices and `follower` fields fleet indices
   of followers, as in the negotiation (src/coalition/protocol/messages.rs);
-  target_system 0 addresses every follower in radio range.
+  target_system 0 addresses every follower in radio range. When a leader
+  fails, the member that succeeds it speaks for its coalition from its own
+  system id, announced by an FW_ROSTER of a higher epoch; `leader` fields
+  keep the coalition index.
 
   Fields are declared in wire order (largest type first, as MAVLink sorts
   them), so the declared order is the order on the wire.
@@ -34,7 +37,7 @@
     <enum name="FW_ROLE">
       <description>What a companion is in the fleet.</description>
       <entry value="0" name="FW_ROLE_LEADER">
-        <description>Leads a coalition (a fixed-wing that places the coalition and recruits its members).</description>
+        <description>Leads a coalition (a fixed-wing that places the coalition and recruits its members, or the member that succeeded a failed leader and keeps its sector).</description>
       </entry>
       <entry value="1" name="FW_ROLE_FOLLOWER">
         <description>Member of a coalition, or negotiating to become one.</description>
@@ -80,7 +83,7 @@
       <field type="float" name="mission_time" units="s">Time on station the members must be able to fly.</field>
       <field type="float[8]" name="required_properties">Required properties P_k, dimensionless, compared entry by entry with a follower's properties; unused entries 0.</field>
       <field type="float[8]" name="required_resources">Required extra resources R_k, in each resource's own unit as the mission defines it; unused entries 0.</field>
-      <field type="uint16_t" name="leader">Sending leader, coalition index (its system id is leader + 1).</field>
+      <field type="uint16_t" name="leader">Sending leader, coalition index (its system id is leader + 1, or its successor's).</field>
       <field type="uint8_t" name="target_system">Recipient system id, 0 for every follower in range.</field>
       <field type="uint8_t" name="target_component">Recipient component id: 191 (companion), 0 with target_system 0.</field>
       <field type="uint8_t" name="sectors">Number of sectors (places) in the coalition.</field>
@@ -97,7 +100,7 @@
       <field type="float[8]" name="resources">Extra resources r of the follower, in each resource's own unit; unused entries 0.</field>
       <field type="uint16_t" name="follower">Sending follower, fleet index among the followers (its system id is C + follower + 1).</field>
       <field type="uint16_t" name="leader">Leader answered, coalition index.</field>
-      <field type="uint8_t" name="target_system">Recipient system id: the leader's (leader + 1).</field>
+      <field type="uint8_t" name="target_system">Recipient system id: the leader's (leader + 1, or its successor's).</field>
       <field type="uint8_t" name="target_component">Recipient component id: 191 (companion).</field>
     </message>
     <message id="44002" name="FW_BID">
@@ -116,7 +119,7 @@
       <field type="uint16_t" name="follower">Answering follower, fleet index among the followers.</field>
       <field type="uint16_t" name="leader">Leader that bid, coalition index.</field>
       <field type="uint16_t" name="seq">Request number answered (the bid's seq).</field>
-      <field type="uint8_t" name="target_system">Recipient system id: the leader's (leader + 1).</field>
+      <field type="uint8_t" name="target_system">Recipient system id: the leader's (leader + 1, or its successor's).</field>
       <field type="uint8_t" name="target_component">Recipient component id: 191 (companion).</field>
       <field type="uint8_t" name="accept">1: yes, the follower joins; 0: no.</field>
     </message>
@@ -126,7 +129,7 @@
       <field type="uint16_t" name="follower">The follower, fleet index among the followers.</field>
       <field type="uint16_t" name="leader">The leader that lost it, coalition index.</field>
       <field type="uint16_t" name="seq">The follower's request number, echoed in the acknowledgement.</field>
-      <field type="uint8_t" name="target_system">Recipient system id: the leader's (leader + 1).</field>
+      <field type="uint8_t" name="target_system">Recipient system id: the leader's (leader + 1, or its successor's).</field>
       <field type="uint8_t" name="target_component">Recipient component id: 191 (companion).</field>
       <field type="uint8_t" name="sector">Sector index the follower held in that coalition.</field>
     </message>
@@ -156,7 +159,7 @@
       <field type="uint16_t" name="follower">The member, fleet index among the followers.</field>
       <field type="uint16_t" name="leader">The leader, coalition index.</field>
       <field type="uint16_t" name="seq">Request number answered (the assignment's seq).</field>
-      <field type="uint8_t" name="target_system">Recipient system id: the leader's (leader + 1).</field>
+      <field type="uint8_t" name="target_system">Recipient system id: the leader's (leader + 1, or its successor's).</field>
       <field type="uint8_t" name="target_component">Recipient component id: 191 (companion).</field>
       <field type="uint8_t" name="sector">Sector index acknowledged.</field>
       <field type="uint8_t" name="accept">1: the member commits to the sector; 0: it refuses.</field>

@@ -31,7 +31,7 @@
 //! - [`autopilot`]: the companion's autopilot adapter: intents to MAVLink for
 //!   ArduCopter, ArduPlane and PX4, telemetry to a vehicle state, pure.
 //! - [`drone`]: a drone's onboard logic, pure: its negotiation machine, the
-//!   intents that follow from it, member replacement.
+//!   intents that follow from it, member replacement, leader succession.
 //! - [`companion`]: the onboard program's tokio driver: autopilot link and
 //!   signed swarm link.
 //! - [`fleet`]: `firewatch run`: emulated fleet, radio medium and companions

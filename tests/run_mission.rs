@@ -146,6 +146,73 @@ fn a_follower_killed_mid_mission_is_replaced_and_coverage_restored() {
 }
 
 #[test]
+fn a_leader_killed_is_succeeded_by_its_member_with_the_longest_battery() {
+    // Instance 0 leads coalition 0; it dies at 400 s, after full coverage.
+    // At 440 s instance 16 (follower 13, coalition 0's sector 1 in the
+    // optimum) dies too: the successor must recruit its replacement.
+    let text = mission_text().replace(
+        "speedup = 20\n",
+        "speedup = 20\nfaults = [\"400:0:die\", \"440:16:die\"]\n",
+    );
+    assert!(text.contains("440:16:die"));
+    let (code, r, _) = fly("leader", &text);
+    assert_eq!(code, Some(0), "covered again at the end");
+    assert_eq!(r["leader_to_leader"], 0);
+    let successions = r["successions"].as_array().unwrap();
+    assert_eq!(successions.len(), 1, "{successions:?}");
+    let x = &successions[0];
+    assert_eq!(x["coalition"], 0);
+    let at = f(x, "at_s");
+    assert!(at > 400.0 && at < 430.0, "succeeded at {at} s");
+    let successor = x["follower"].as_u64().unwrap();
+    // The successor still orbits its own sector of coalition 0; the sector
+    // of the member killed after it took over has a new holder.
+    let flown = r["flown"].as_array().unwrap();
+    assert_eq!(flown.len(), 9);
+    let holders: Vec<(u64, u64)> = flown
+        .iter()
+        .filter(|a| a["coalition"] == 0)
+        .map(|a| (a["sector"].as_u64().unwrap(), a["drone"].as_u64().unwrap()))
+        .collect();
+    assert_eq!(holders.len(), 3, "{holders:?}");
+    let replacement = holders.iter().find(|(s, _)| *s == 1).unwrap().1;
+    assert_ne!(replacement, 13, "follower 13 died");
+    assert_ne!(replacement, successor);
+    let originals: Vec<u64> = holders
+        .iter()
+        .map(|h| h.1)
+        .filter(|&d| d != replacement)
+        .collect();
+    assert!(
+        originals.contains(&successor),
+        "{successor} not in {holders:?}"
+    );
+    // Of the original members, the successor has the longest battery left.
+    let battery = |follower: u64| {
+        r["drones"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|d| d["role"]["Follower"] == follower)
+            .and_then(|d| d["battery_s"].as_f64())
+            .unwrap_or_else(|| panic!("battery of follower {follower}"))
+    };
+    for &o in &originals {
+        assert!(
+            battery(successor) >= battery(o),
+            "follower {o} has more battery"
+        );
+    }
+    let restorations = r["restorations"].as_array().unwrap();
+    assert_eq!(restorations.len(), 1, "{restorations:?}");
+    let (lost, back) = (
+        restorations[0][0].as_f64().unwrap(),
+        restorations[0][1].as_f64().expect("restored"),
+    );
+    assert!(lost >= 440.0 && back > lost, "{lost} -> {back}");
+}
+
+#[test]
 fn a_drone_on_a_real_endpoint_is_flown_by_its_companion() {
     // Follower 6 (instance 9, system id 10) holds a sector in the optimum.
     // A separate vehicle process stands in for its real autopilot: the 10th

@@ -9,7 +9,7 @@ use firewatch::link::signing::{Key, Signer, Timestamp};
 use firewatch::link::swarm::{SwarmIds, COMPANION_COMPONENT};
 use mavlink::{MavHeader, MavlinkVersion};
 
-const IDS: SwarmIds = SwarmIds { leaders: 3 };
+const IDS: SwarmIds = SwarmIds::new(3);
 
 fn assign() -> Message {
     Message::Assign(Assign {

@@ -29,7 +29,7 @@ const KEY: [u8; 32] = *b"firewatch swarm interop test key";
 const RUST_LINK: u8 = 2;
 const PY_LINK: u8 = 7;
 /// Coalitions in the test fleet: systems 1-3 are leaders, 4.. followers.
-const IDS: SwarmIds = SwarmIds { leaders: 3 };
+const IDS: SwarmIds = SwarmIds::new(3);
 
 /// One of each negotiation message, with extreme values where they fit.
 fn transmits() -> Vec<Transmit> {

@@ -92,7 +92,7 @@ pub(super) fn run(a: CompanionArgs) -> Result<(), CliError> {
             leader_loiter_radius_m: mission.leaders.loiter_radius_m,
         },
         key,
-        ids: SwarmIds { leaders: c as u16 },
+        ids: SwarmIds::new(c as u16),
     };
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()

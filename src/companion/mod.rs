@@ -89,7 +89,8 @@ pub async fn run(
 ) -> Result<swarm::SwarmCounters, CompanionError> {
     let me = addr_of(cfg.role);
     let sysid = cfg.ids.system_id(me)?;
-    let mut swarm = swarm::SwarmLink::open(&cfg.swarm, cfg.key.clone(), cfg.ids, sysid).await?;
+    let mut swarm =
+        swarm::SwarmLink::open(&cfg.swarm, cfg.key.clone(), cfg.ids.clone(), sysid).await?;
     let mut ap = autopilot_link::AutopilotLink::start(cfg.autopilot.clone(), shutdown.clone());
     let now = clock.now();
     let mut adapter = Adapter::new(Some(sysid), now);
@@ -121,6 +122,9 @@ pub async fn run(
         while let Some(msg) = adapter.poll_transmit() {
             ap.send(sysid, msg);
         }
+        while let Some(r) = drone.poll_roster() {
+            swarm.send_roster(&r).await;
+        }
         while let Some(t) = drone.poll_transmit() {
             swarm.send(&t, now).await;
         }
@@ -147,11 +151,15 @@ pub async fn run(
                 adapter.handle(&h, &m, clock.now());
             }
             got = swarm.recv() => match got {
-                Some(swarm::SwarmIn::Negotiation(r)) if r.is_for(me) => {
+                // A successor is its coalition's leader on the swarm.
+                Some(swarm::SwarmIn::Negotiation(r)) if r.is_for(drone.addr()) => {
                     drone.handle_swarm(&r.msg, Time::from_secs(clock.now()));
                 }
-                Some(swarm::SwarmIn::Status { from, phase }) => {
-                    drone.handle_status(from, phase, Time::from_secs(clock.now()));
+                Some(swarm::SwarmIn::Status { from, phase, battery_s }) => {
+                    drone.handle_status(from, phase, battery_s, Time::from_secs(clock.now()));
+                }
+                Some(swarm::SwarmIn::Roster { from, roster }) => {
+                    drone.handle_roster(from, &roster, Time::from_secs(clock.now()));
                 }
                 _ => {}
             },

@@ -2,7 +2,9 @@
 //! dialect over UDP. Every frame sent is signed with the fleet key; every
 //! frame received is deframed (bad input counted) and verified (unsigned,
 //! forged, wrong-key and replayed frames counted and dropped) before the
-//! negotiation sees it.
+//! negotiation sees it. FW_ROSTER frames keep the link's numbering current:
+//! a roster of a newer epoch makes its sender the leader of its coalition
+//! ([`SwarmIds::succeed`]).
 
 use std::time::SystemTime;
 
@@ -11,16 +13,19 @@ use tokio::net::UdpSocket;
 
 use super::CompanionError;
 use crate::coalition::instance::Instance;
+use crate::coalition::protocol::Addr;
 use crate::coalition::protocol::Transmit;
+use crate::drone::succession::RosterMsg;
 use crate::drone::{Phase, Role, Status};
 use crate::link::dialect::{FwPhase, FwRole, SwarmMessage, FW_STATUS_DATA};
+use crate::link::roster;
 use crate::link::signing::{Key, Signer, Timestamp, Verifier, VerifyStats};
 use crate::link::swarm::{Received, SwarmIds, COMPANION_COMPONENT};
 use crate::link::{DeframeStats, Deframer};
 use crate::model::Vec2;
 
 /// What the swarm link hands the drone.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum SwarmIn {
     /// A negotiation message.
     Negotiation(Received),
@@ -30,6 +35,16 @@ pub enum SwarmIn {
         from: crate::coalition::protocol::Addr,
         /// Its phase.
         phase: Phase,
+        /// Flight time left on its battery, seconds.
+        battery_s: Option<f64>,
+    },
+    /// A leader's roster, news to this link (a newer epoch, or the acting
+    /// leader's own repeat).
+    Roster {
+        /// The sender, as the roster made it: its coalition's leader.
+        from: crate::coalition::protocol::Addr,
+        /// The roster.
+        roster: RosterMsg,
     },
 }
 
@@ -155,9 +170,9 @@ impl SwarmLink {
             .station
             .map(|(x, y)| origin.to_wgs84(Vec2::new(x, y)))
             .unwrap_or((0.0, 0.0));
-        let leader_system = match (s.role, s.coalition) {
-            (_, Some(k)) => (k + 1) as u8,
-            _ => 0,
+        let leader_system = match s.coalition {
+            Some(k) => self.ids.system_id(Addr::Leader(k as u16)).unwrap_or(0),
+            None => 0,
         };
         let msg = SwarmMessage::FW_STATUS(FW_STATUS_DATA {
             time_boot_ms: (now * 1000.0) as u32,
@@ -171,8 +186,11 @@ impl SwarmLink {
             } else {
                 0.0
             },
-            battery_remaining: u16::MAX,
+            battery_remaining: s
+                .battery_s
+                .map_or(u16::MAX, |b| b.clamp(0.0, (u16::MAX - 1) as f64) as u16),
             role: match s.role {
+                _ if s.leads.is_some() => FwRole::FW_ROLE_LEADER,
                 Role::Leader(_) => FwRole::FW_ROLE_LEADER,
                 Role::Follower(_) if s.sector.is_some() => FwRole::FW_ROLE_FOLLOWER,
                 Role::Follower(_) => FwRole::FW_ROLE_SPARE,
@@ -183,6 +201,19 @@ impl SwarmLink {
             leader_system,
         });
         self.send_msg(&msg).await;
+    }
+
+    /// Broadcast a roster as the leader of its coalition (this link's
+    /// numbering learns it first).
+    pub async fn send_roster(&mut self, r: &RosterMsg) {
+        self.ids.succeed(r.coalition as u16, self.sysid, r.epoch);
+        let w = roster::to_wire(r, &self.ids);
+        self.send_msg(&SwarmMessage::FW_ROSTER(w)).await;
+    }
+
+    /// The link's numbering now.
+    pub fn ids(&self) -> &SwarmIds {
+        &self.ids
     }
 
     /// The next message received (verified).
@@ -198,7 +229,7 @@ impl SwarmLink {
                     return None;
                 }
             };
-            let ids = self.ids;
+            let ids = &mut self.ids;
             let inbox = &mut self.inbox;
             let counters = &mut self.counters;
             self.verifier.feed(
@@ -210,16 +241,30 @@ impl SwarmLink {
                         counters.received += 1;
                         inbox.push_back(SwarmIn::Negotiation(r));
                     }
-                    Ok(None) => {
-                        if let SwarmMessage::FW_STATUS(st) = &msg {
-                            if let Some(phase) = phase_from(st.phase) {
+                    Ok(None) => match &msg {
+                        SwarmMessage::FW_STATUS(st) => {
+                            // A failed leader's system speaks for nobody.
+                            if let (Some(phase), Some(from)) =
+                                (phase_from(st.phase), ids.addr(h.system_id as u8))
+                            {
                                 inbox.push_back(SwarmIn::Status {
-                                    from: ids.addr(h.system_id as u8),
+                                    from,
                                     phase,
+                                    battery_s: (st.battery_remaining != u16::MAX)
+                                        .then_some(st.battery_remaining as f64),
                                 });
                             }
                         }
-                    }
+                        SwarmMessage::FW_ROSTER(w)
+                            if ids.succeed(w.coalition as u16, h.system_id as u8, w.epoch) =>
+                        {
+                            inbox.push_back(SwarmIn::Roster {
+                                from: Addr::Leader(w.coalition as u16),
+                                roster: roster::from_wire(w, ids),
+                            });
+                        }
+                        _ => {}
+                    },
                     Err(e) => {
                         counters.undecodable += 1;
                         tracing::debug!(error = %e, "swarm frame dropped");

@@ -5,10 +5,12 @@
 //! speed; leaders take off and loiter over their coalition centre. The
 //! companion's driver feeds it swarm messages, vehicle events and time, and
 //! sends what it emits: swarm transmits and intents for the autopilot
-//! adapter ([`crate::autopilot`]).
+//! adapter ([`crate::autopilot`]). Leaders replace failed members
+//! ([`replace`]); members succeed a failed leader ([`succession`]).
 
 pub mod replace;
 pub mod status;
+pub mod succession;
 
 use serde::{Deserialize, Serialize};
 
@@ -101,6 +103,22 @@ pub struct Drone {
     next_check: Time,
     timing: Timing,
     fill_value_m: f64,
+    /// Every coalition of the mission (a successor leads one of them).
+    coalitions: Vec<Coalition>,
+    /// The coalition a follower leads as successor of its failed leader.
+    leads: Option<usize>,
+    /// A member's watch over its leader.
+    watch: Option<succession::Watch>,
+    /// Epoch of the roster this drone broadcasts as leader.
+    epoch: u32,
+    next_roster: Time,
+    rosters_out: Vec<succession::RosterMsg>,
+    /// A leader that another drone succeeded.
+    deposed: bool,
+    /// A follower's full flight time, seconds (its identity's).
+    endurance_s: Option<f64>,
+    /// The last time the drone was given.
+    last_now: Time,
 }
 
 impl Drone {
@@ -157,6 +175,18 @@ impl Drone {
             next_check: now,
             timing,
             fill_value_m: fill_value_m(instance),
+            coalitions: instance.coalitions.clone(),
+            leads: None,
+            watch: None,
+            epoch: 0,
+            next_roster: now,
+            rosters_out: Vec::new(),
+            deposed: false,
+            endurance_s: match role {
+                Role::Follower(j) => Some(instance.followers()[j].flight_time_s),
+                Role::Leader(_) => None,
+            },
+            last_now: now,
         };
         if let Role::Leader(_) = role {
             // Leaders fly to the fire at once and form their coalition
@@ -191,6 +221,14 @@ impl Drone {
 
     /// A swarm message arrived at `now`.
     pub fn handle_swarm(&mut self, msg: &Message, now: Time) {
+        self.last_now = now;
+        if self.leads.is_some() {
+            // A successor negotiates only its recruitment rounds.
+            if let Some(r) = &mut self.round {
+                r.handle(msg, now);
+            }
+            return;
+        }
         match &mut self.machine {
             Machinery::Leader(m) => match &mut self.round {
                 Some(r) => r.handle(msg, now),
@@ -210,24 +248,31 @@ impl Drone {
 
     /// Timers due at `now`.
     pub fn handle_timeout(&mut self, now: Time) {
+        self.last_now = now;
         match &mut self.machine {
             Machinery::Leader(m) => {
                 m.handle_timeout(now);
-                if self.roster.is_none() && m.is_done() {
+                if self.roster.is_none() && !self.deposed && m.is_done() {
                     let members = m.outcome().members;
                     tracing::info!(leader = ?self.role, ?members, t = now.secs(), "coalition formed");
                     self.roster = Some(replace::Roster::formed(&members, now));
+                    self.roster_changed(now);
                 }
             }
+            Machinery::Follower(_) if self.leads.is_some() => {}
             Machinery::Follower(m) => m.handle_timeout(now),
         }
+        self.check_leader(now);
         if now >= self.next_check {
             self.next_check = Time(now.0 + 1_000_000);
-            self.check_members(now);
+            if self.phase != Phase::Failed {
+                self.check_members(now);
+            }
         }
         if let Some(r) = &mut self.round {
             r.handle_timeout(now);
         }
+        self.roster_due(now);
         self.after_machine();
     }
 
@@ -237,7 +282,10 @@ impl Drone {
         let (Some(roster), Some(co)) = (&mut self.roster, &self.coalition) else {
             return;
         };
+        let k = co.id;
+        let mut changed = false;
         for (j, s) in roster.check(now) {
+            changed = true;
             tracing::warn!(
                 leader = co.id,
                 follower = j,
@@ -260,8 +308,10 @@ impl Drone {
                             sector: r.sector,
                             last_seen: now,
                             gone: false,
+                            battery_s: None,
                         },
                     );
+                    changed = true;
                 } else {
                     roster.open.push(r.sector);
                 }
@@ -279,20 +329,36 @@ impl Drone {
                 now,
             ));
         }
+        if changed {
+            tracing::debug!(coalition = k, "roster changed");
+            self.roster_changed(now);
+        }
     }
 
-    /// A drone's FW_STATUS: `from` is in `phase`.
+    /// A drone's FW_STATUS: `from` is in `phase` with `battery_s` seconds
+    /// of flight left.
     pub fn handle_status(
         &mut self,
         from: crate::coalition::protocol::Addr,
         phase: Phase,
+        battery_s: Option<f64>,
         now: Time,
     ) {
-        if let (Some(roster), crate::coalition::protocol::Addr::Follower(j)) =
-            (&mut self.roster, from)
-        {
-            let gone = matches!(phase, Phase::Returning | Phase::Landed | Phase::Failed);
-            roster.heard(j as usize, gone, now);
+        use crate::coalition::protocol::Addr;
+        self.last_now = now;
+        match from {
+            Addr::Follower(j) => {
+                if let Some(roster) = &mut self.roster {
+                    let gone = matches!(phase, Phase::Returning | Phase::Landed | Phase::Failed);
+                    roster.heard(j as usize, gone, battery_s, now);
+                }
+            }
+            Addr::Leader(k) => {
+                if let Some(w) = self.watch.as_mut().filter(|w| w.coalition == k as usize) {
+                    w.heard(phase, now);
+                }
+            }
+            Addr::Followers => {}
         }
     }
 
@@ -300,6 +366,7 @@ impl Drone {
     pub fn poll_transmit(&mut self) -> Option<Transmit> {
         let t = match &mut self.machine {
             Machinery::Leader(m) => m.poll_transmit(),
+            Machinery::Follower(_) if self.leads.is_some() => None,
             Machinery::Follower(m) => m.poll_transmit(),
         };
         t.or_else(|| self.round.as_mut().and_then(|r| r.poll_transmit()))
@@ -309,11 +376,13 @@ impl Drone {
     pub fn poll_timeout(&self) -> Option<Time> {
         let m = match &self.machine {
             Machinery::Leader(m) => m.poll_timeout(),
+            Machinery::Follower(_) if self.leads.is_some() => None,
             Machinery::Follower(m) => m.poll_timeout(),
         };
         let r = self.round.as_ref().and_then(|r| r.poll_timeout());
         let check = self.roster.as_ref().map(|_| self.next_check);
-        [m, r, check].into_iter().flatten().min()
+        let succession = self.succession_timeout();
+        [m, r, check, succession].into_iter().flatten().min()
     }
 
     /// Next intent for the autopilot adapter.
@@ -353,6 +422,10 @@ impl Drone {
                         .filter(|a| a.leader == leader && a.sector == sector);
                     if let Some(a) = offer {
                         self.station = Some(a);
+                        if let Role::Follower(j) = self.role {
+                            self.watch =
+                                Some(succession::Watch::new(a.leader as usize, j, self.last_now));
+                        }
                         self.phase = Phase::Transit;
                         self.intents.push(Intent::Takeoff {
                             alt_m: self.flight.follower_alt_m,

@@ -25,6 +25,8 @@ pub struct Member {
     pub last_seen: Time,
     /// True once it reported it left its station.
     pub gone: bool,
+    /// Flight time left on its battery as last reported, seconds.
+    pub battery_s: Option<f64>,
 }
 
 /// One recruitment round for one sector.
@@ -126,6 +128,7 @@ impl Roster {
                             sector,
                             last_seen: now,
                             gone: false,
+                            battery_s: None,
                         },
                     )
                 })
@@ -134,11 +137,13 @@ impl Roster {
         }
     }
 
-    /// A member's status at `now`; `gone` when it has left its station.
-    pub fn heard(&mut self, follower: usize, gone: bool, now: Time) {
+    /// A member's status at `now`; `gone` when it has left its station,
+    /// `battery_s` the flight time it reports left.
+    pub fn heard(&mut self, follower: usize, gone: bool, battery_s: Option<f64>, now: Time) {
         if let Some(m) = self.members.get_mut(&follower) {
             m.last_seen = now;
             m.gone |= gone;
+            m.battery_s = battery_s.or(m.battery_s);
         }
     }
 

@@ -22,6 +22,11 @@ pub struct Status {
     pub position: Option<(f64, f64, f64)>,
     /// Battery remaining, percent.
     pub battery_pct: Option<f64>,
+    /// Flight time left on the battery, seconds (a follower's: its
+    /// battery percentage of its full flight time).
+    pub battery_s: Option<f64>,
+    /// The coalition a follower leads as successor of its failed leader.
+    pub leads: Option<usize>,
     /// Sector point or coalition centre, local metres.
     pub station: Option<(f64, f64)>,
 }
@@ -50,6 +55,11 @@ impl Drone {
                 .as_ref()
                 .map(|p| (p.lat, p.lon, p.rel_alt_m)),
             battery_pct: vehicle.battery_pct,
+            battery_s: vehicle
+                .battery_pct
+                .zip(self.endurance_s)
+                .map(|(pct, full)| pct / 100.0 * full),
+            leads: self.leads(),
             station,
         }
     }

@@ -1,7 +1,8 @@
 //! What the runner counts on the swarm: every frame the radio medium
 //! carries, decoded with the swarm dialect: negotiation frames sent by
 //! followers, and frames a leader addressed to a leader (the design says
-//! there are none; the report shows the count).
+//! there are none; the report shows the count). Rosters keep its numbering
+//! current, so that a successor's frames count as its coalition leader's.
 
 use crate::coalition::protocol::Addr;
 use crate::link::dialect::SwarmMessage;
@@ -35,6 +36,11 @@ impl SwarmObserver {
         let mut d = Deframer::<SwarmMessage>::new();
         d.push(datagram);
         for (h, _, msg) in d.by_ref() {
+            if let SwarmMessage::FW_ROSTER(w) = &msg {
+                self.ids
+                    .succeed(w.coalition as u16, h.system_id as u8, w.epoch);
+                continue;
+            }
             let Ok(Some(r)) = self.ids.decode(h.system_id as u8, &msg) else {
                 continue;
             };

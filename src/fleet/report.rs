@@ -33,8 +33,23 @@ pub struct Tracker {
     pub full_since: Option<f64>,
     /// (simulated s lost, simulated s restored) of every loss of full coverage.
     pub restorations: Vec<(f64, Option<f64>)>,
+    /// Every leader succession, in the order the runner first heard it.
+    pub successions: Vec<Succession>,
     seen: BTreeMap<u8, f64>,
     now: f64,
+}
+
+/// A follower that took the lead of a coalition whose leader failed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Succession {
+    /// The coalition.
+    pub coalition: usize,
+    /// The successor's follower index.
+    pub follower: usize,
+    /// Its system id.
+    pub system_id: u8,
+    /// Simulated time of its first status as leader, seconds.
+    pub at_s: f64,
 }
 
 /// Seconds after which a drone's last status no longer counts.
@@ -59,6 +74,20 @@ impl Tracker {
                     *self.flown_m.entry(sysid).or_default() += (p - prev).norm();
                 }
                 self.tracks.entry(sysid).or_default().push(p);
+            }
+        }
+        if let (Some(k), Role::Follower(j)) = (s.leads, s.role) {
+            let known = self
+                .successions
+                .iter()
+                .any(|x| x.coalition == k && x.system_id == sysid);
+            if !known {
+                self.successions.push(Succession {
+                    coalition: k,
+                    follower: j,
+                    system_id: sysid,
+                    at_s: t,
+                });
             }
         }
         self.last.insert(sysid, s);
@@ -134,22 +163,26 @@ impl Tracker {
         v
     }
 
-    /// True when `leaders` leaders report, freshly, that they loiter over
-    /// their coalition centre.
-    pub fn leaders_on_station(&self, leaders: usize) -> bool {
-        let on = self
-            .last
-            .iter()
-            .filter(|(id, s)| {
-                matches!(s.role, Role::Leader(_))
-                    && s.phase == Phase::Loitering
-                    && self
-                        .seen
-                        .get(id)
-                        .is_some_and(|t| self.now - t <= STATUS_STALE_S)
-            })
-            .count();
-        on >= leaders
+    /// True when each of the `coalitions` has a leader on station, as
+    /// freshly reported: the mission's leader loitering over the centre, or
+    /// the successor of a failed one orbiting its sector.
+    pub fn leaders_on_station(&self, coalitions: usize) -> bool {
+        let mut led = vec![false; coalitions];
+        for (id, s) in &self.last {
+            let fresh = self
+                .seen
+                .get(id)
+                .is_some_and(|t| self.now - t <= STATUS_STALE_S);
+            let k = match (s.role, s.leads, s.phase) {
+                (Role::Leader(k), _, Phase::Loitering) => k,
+                (Role::Follower(_), Some(k), Phase::Orbiting) => k,
+                _ => continue,
+            };
+            if fresh && k < coalitions {
+                led[k] = true;
+            }
+        }
+        led.iter().all(|&l| l)
     }
 
     /// Last known position of every system, local metres.
@@ -180,6 +213,8 @@ pub struct DroneReport {
     pub flown_m: f64,
     /// Battery left, percent.
     pub battery_pct: Option<f64>,
+    /// Flight time left on the battery, seconds (followers).
+    pub battery_s: Option<f64>,
 }
 
 /// What `firewatch run` reports.
@@ -221,6 +256,8 @@ pub struct RunReport {
     /// Each loss of full coverage after it was first reached (a member
     /// failed) and when it was restored (its replacement orbits), simulated s.
     pub restorations: Vec<(f64, Option<f64>)>,
+    /// Leaders that failed and the members that succeeded them.
+    pub successions: Vec<Succession>,
     /// Every drone.
     pub drones: Vec<DroneReport>,
     /// Tracks by system id, local metres (in the GeoJSON, not the JSON).
@@ -271,6 +308,12 @@ impl RunReport {
                 Some(b) => s += &format!("coverage lost at {lost:.0} s, restored at {b:.0} s (a replacement took the sector)\n"),
                 None => s += &format!("coverage lost at {lost:.0} s, not restored\n"),
             }
+        }
+        for x in &self.successions {
+            s += &format!(
+                "leader of coalition {} lost: follower {} (system {}) leads it since {:.0} s\n",
+                x.coalition, x.follower, x.system_id, x.at_s
+            );
         }
         let batt: Vec<f64> = self.drones.iter().filter_map(|d| d.battery_pct).collect();
         if !batt.is_empty() {

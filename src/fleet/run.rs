@@ -93,7 +93,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
     let inst = Arc::new(Instance::build(mission, scenario));
     let c = inst.coalitions.len();
     let n = inst.followers().len();
-    let ids = SwarmIds { leaders: c as u16 };
+    let ids = SwarmIds::new(c as u16);
     let gcs = match &opts.gcs {
         Some(g) => Some(
             g.strip_prefix("udpout:")
@@ -189,7 +189,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
             timing,
             flight: opts.flight,
             key: key.clone(),
-            ids,
+            ids: ids.clone(),
         };
         companions.push(tokio::spawn(companion::run(
             cc,
@@ -284,6 +284,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
             phase: s.phase,
             flown_m: tracker.flown_m.get(&id).copied().unwrap_or(0.0),
             battery_pct: s.battery_pct,
+            battery_s: s.battery_s,
         })
         .collect::<Vec<_>>();
     let followers_flown_m = drones
@@ -310,6 +311,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
         leader_to_leader: observer.leader_to_leader,
         swarm_rejected: rejected,
         restorations: tracker.restorations.clone(),
+        successions: tracker.successions.clone(),
         drones,
         tracks: tracker.tracks.clone(),
     };

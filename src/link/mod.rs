@@ -15,6 +15,7 @@
 
 pub mod deframe;
 pub mod dialect;
+pub mod roster;
 pub mod signing;
 pub mod swarm;
 

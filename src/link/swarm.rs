@@ -12,6 +12,12 @@
 //! | `Follower(j)` | `C + j + 1` | 191 |
 //! | `Followers` | 0 (broadcast) | 0 |
 //!
+//! A leader that fails is succeeded by a member of its coalition
+//! (src/drone/succession.rs): from then on `Leader(k)` is that member's
+//! system id, announced by its FW_ROSTER of a higher epoch
+//! ([`SwarmIds::succeed`]), and the failed leader's own system id is nobody
+//! ([`SwarmIds::addr`] gives `None`).
+//!
 //! Every swarm negotiation message carries its target, so any [`Transmit`]
 //! survives the trip; the sender is the frame's source system, which must
 //! agree with the message's own sender field ([`sender`]): a Bid from system
@@ -22,7 +28,7 @@
 //! use firewatch::coalition::protocol::{Addr, Message, Transmit};
 //! use firewatch::link::swarm::{Received, SwarmIds};
 //!
-//! let ids = SwarmIds { leaders: 3 };
+//! let ids = SwarmIds::new(3);
 //! let ack = Message::OutbidAck(OutbidAck { leader: 2, follower: 4, seq: 9 });
 //! let t = Transmit { to: Addr::Follower(4), msg: ack };
 //! let wire = ids.encode(&t).unwrap();
@@ -31,6 +37,8 @@
 //! let got = ids.decode(source, &wire).unwrap().unwrap();
 //! assert_eq!(got, Received { from: Addr::Leader(2), to: t.to, msg: ack });
 //! ```
+
+use std::collections::BTreeMap;
 
 use crate::coalition::protocol::messages::{
     Answer, Assign, AssignAck, Bid, Outbid, OutbidAck, Proposal, Response,
@@ -46,11 +54,16 @@ use super::dialect::{
 /// the autopilot link and on the swarm link.
 pub const COMPANION_COMPONENT: u8 = 191;
 
-/// The numbering of a fleet with `leaders` coalitions (one leader each).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// The numbering of a fleet with `leaders` coalitions (one leader each),
+/// and the successors of leaders that failed.
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SwarmIds {
     /// Number of leaders `C`: system ids `1..=C` are leaders.
     pub leaders: u16,
+    /// Coalition -> (system id of its acting leader, roster epoch that
+    /// announced it), for the coalitions whose leader was succeeded or
+    /// whose roster was heard.
+    acting: BTreeMap<u16, (u8, u32)>,
 }
 
 /// A node address that has no MAVLink system id.
@@ -125,6 +138,41 @@ impl Received {
 }
 
 impl SwarmIds {
+    /// The numbering of a fleet of `leaders` coalitions, no leader succeeded.
+    pub const fn new(leaders: u16) -> SwarmIds {
+        SwarmIds {
+            leaders,
+            acting: BTreeMap::new(),
+        }
+    }
+
+    /// A roster of `epoch` for `coalition` came from system `system_id`:
+    /// true when it is news (an epoch above the last one heard, or the
+    /// acting leader's own at the same epoch); the sender then leads the
+    /// coalition. Rosters of an older epoch, or of the same epoch from
+    /// another system, are stale and change nothing.
+    pub fn succeed(&mut self, coalition: u16, system_id: u8, epoch: u32) -> bool {
+        if coalition >= self.leaders || system_id == 0 {
+            return false;
+        }
+        match self.acting.get(&coalition) {
+            Some(&(s, e)) if epoch < e || (epoch == e && s != system_id) => false,
+            _ => {
+                self.acting.insert(coalition, (system_id, epoch));
+                true
+            }
+        }
+    }
+
+    /// The system id leading `coalition` now, and the epoch that said so
+    /// (epoch 0: the mission's own leader, no roster heard).
+    pub fn acting(&self, coalition: u16) -> (u8, u32) {
+        self.acting
+            .get(&coalition)
+            .copied()
+            .unwrap_or(((coalition as u32 + 1).min(255) as u8, 0))
+    }
+
     /// The system id of a node, 0 for the follower broadcast.
     pub fn system_id(&self, addr: Addr) -> Result<u8, AddrError> {
         let id = match addr {
@@ -135,7 +183,10 @@ impl SwarmIds {
                     leaders: self.leaders,
                 })
             }
-            Addr::Leader(k) => k as u32 + 1,
+            Addr::Leader(k) => match self.acting.get(&k) {
+                Some(&(s, _)) => return Ok(s),
+                None => k as u32 + 1,
+            },
             Addr::Follower(j) => self.leaders as u32 + j as u32 + 1,
         };
         u8::try_from(id).map_err(|_| AddrError::TooLarge {
@@ -145,14 +196,19 @@ impl SwarmIds {
     }
 
     /// The node with system id `system_id`; system 0 (broadcast) is the
-    /// follower broadcast.
-    pub fn addr(&self, system_id: u8) -> Addr {
+    /// follower broadcast. A member that succeeded the leader of coalition
+    /// `k` is `Leader(k)`; the failed leader it succeeded is nobody (`None`).
+    pub fn addr(&self, system_id: u8) -> Option<Addr> {
+        if let Some((&k, _)) = self.acting.iter().find(|(_, (s, _))| *s == system_id) {
+            return Some(Addr::Leader(k));
+        }
         let s = system_id as u16;
-        match s {
+        Some(match s {
             0 => Addr::Followers,
+            s if s <= self.leaders && self.acting.contains_key(&(s - 1)) => return None,
             s if s <= self.leaders => Addr::Leader(s - 1),
             s => Addr::Follower(s - self.leaders - 1),
-        }
+        })
     }
 
     /// The source system a frame carrying `msg` must have.
@@ -181,17 +237,23 @@ impl SwarmIds {
         if source_system == 0 {
             return Err(DecodeError::NoSource);
         }
-        let from = self.addr(source_system);
         let claimed = sender(&m);
-        if from != claimed {
+        if self.addr(source_system) != Some(claimed) {
             return Err(DecodeError::WrongSender {
                 message: msg_name(msg),
                 source_system,
                 claimed,
             });
         }
-        let to = self.addr(target_system(msg).unwrap_or(0));
-        Ok(Some(Received { from, to, msg: m }))
+        // A frame for a failed leader's system is for nobody.
+        let Some(to) = self.addr(target_system(msg).unwrap_or(0)) else {
+            return Ok(None);
+        };
+        Ok(Some(Received {
+            from: claimed,
+            to,
+            msg: m,
+        }))
     }
 }
 
@@ -581,13 +643,13 @@ mod tests {
                     1 => Addr::Follower(a % followers),
                     _ => Addr::Followers,
                 };
-                (SwarmIds { leaders }, Transmit { to, msg })
+                (SwarmIds::new(leaders), Transmit { to, msg })
             },
         )
     }
 
     /// Through MAVLink 2 bytes and the deframer, as on the link.
-    fn over_the_wire(ids: SwarmIds, t: &Transmit) -> Received {
+    fn over_the_wire(ids: &SwarmIds, t: &Transmit) -> Received {
         let wire = ids.encode(t).unwrap();
         let header = MavHeader {
             system_id: ids.source_system(&t.msg).unwrap() as u32,
@@ -618,7 +680,7 @@ mod tests {
 
         #[test]
         fn every_message_survives_the_wire((ids, t) in addressed()) {
-            let got = over_the_wire(ids, &t);
+            let got = over_the_wire(&ids, &t);
             prop_assert!(same(&got.msg, &t.msg), "{:?} came back as {:?}", t.msg, got.msg);
             prop_assert_eq!(got.to, t.to);
             prop_assert_eq!(got.from, sender(&t.msg));
@@ -626,14 +688,14 @@ mod tests {
 
         #[test]
         fn system_ids_and_addresses_are_inverse(leaders in 0u16..=254, s in 0u8..=255) {
-            let ids = SwarmIds { leaders };
-            prop_assert_eq!(ids.system_id(ids.addr(s)), Ok(s));
+            let ids = SwarmIds::new(leaders);
+            prop_assert_eq!(ids.addr(s).map(|a| ids.system_id(a)), Some(Ok(s)));
         }
     }
 
     #[test]
     fn the_numbering_of_the_mission() {
-        let ids = SwarmIds { leaders: 4 };
+        let ids = SwarmIds::new(4);
         assert_eq!(ids.system_id(Addr::Leader(0)), Ok(1));
         assert_eq!(ids.system_id(Addr::Leader(3)), Ok(4));
         assert_eq!(ids.system_id(Addr::Follower(0)), Ok(5));
@@ -653,9 +715,9 @@ mod tests {
                 system_id: 256
             })
         );
-        assert_eq!(ids.addr(0), Addr::Followers);
-        assert_eq!(ids.addr(4), Addr::Leader(3));
-        assert_eq!(ids.addr(5), Addr::Follower(0));
+        assert_eq!(ids.addr(0), Some(Addr::Followers));
+        assert_eq!(ids.addr(4), Some(Addr::Leader(3)));
+        assert_eq!(ids.addr(5), Some(Addr::Follower(0)));
         let bcast = ids
             .encode(&Transmit {
                 to: Addr::Followers,
@@ -677,7 +739,7 @@ mod tests {
 
     #[test]
     fn extreme_values_survive_the_wire() {
-        let ids = SwarmIds { leaders: 1 };
+        let ids = SwarmIds::new(1);
         let all = |x: f32| [x; 8];
         for (v, p, id, small) in [
             (f32::MAX, f64::MAX, u16::MAX, u8::MAX),
@@ -738,7 +800,7 @@ mod tests {
                     to: Addr::Follower(253),
                     msg,
                 };
-                let got = over_the_wire(ids, &t);
+                let got = over_the_wire(&ids, &t);
                 assert!(same(&got.msg, &msg), "{msg:?} came back as {:?}", got.msg);
             }
         }
@@ -746,7 +808,7 @@ mod tests {
 
     #[test]
     fn a_sender_that_is_not_who_the_message_says_is_refused() {
-        let ids = SwarmIds { leaders: 2 };
+        let ids = SwarmIds::new(2);
         let bid = Message::Bid(Bid {
             leader: 0,
             follower: 1,
@@ -773,6 +835,52 @@ mod tests {
     }
 
     #[test]
+    fn a_successor_speaks_for_its_coalition_and_the_failed_leader_for_nobody() {
+        // Two coalitions; follower 3 (system 6) succeeds leader 0 (system 1).
+        let mut ids = SwarmIds::new(2);
+        assert_eq!(ids.acting(0), (1, 0));
+        assert!(ids.succeed(0, 1, 4), "the leader's own roster");
+        assert!(ids.succeed(0, 6, 5), "a higher epoch from its member");
+        assert!(!ids.succeed(0, 1, 5), "the old leader, same epoch: stale");
+        assert!(!ids.succeed(0, 1, 2), "an older epoch: stale");
+        assert!(!ids.succeed(2, 6, 9), "no coalition 2");
+        assert_eq!(ids.acting(0), (6, 5));
+        assert_eq!(ids.system_id(Addr::Leader(0)), Ok(6));
+        assert_eq!(ids.addr(6), Some(Addr::Leader(0)));
+        assert_eq!(ids.addr(1), None);
+        assert_eq!(ids.addr(2), Some(Addr::Leader(1)));
+        let bid = Message::Bid(Bid {
+            leader: 0,
+            follower: 1,
+            seq: 3,
+            sector: 0,
+            amount: 1.0,
+        });
+        // The successor's bid to follower 1 (system 4) decodes; the same bid
+        // from the failed leader is refused; a frame to it is for nobody.
+        let wire = to_swarm(&bid, 4, COMPANION_COMPONENT);
+        assert_eq!(ids.decode(6, &wire).unwrap().unwrap().from, Addr::Leader(0));
+        assert!(matches!(
+            ids.decode(1, &wire),
+            Err(DecodeError::WrongSender { .. })
+        ));
+        let answer = Message::Answer(Answer {
+            follower: 1,
+            leader: 0,
+            seq: 3,
+            accept: true,
+            price: 0.0,
+        });
+        assert_eq!(ids.decode(4, &to_swarm(&answer, 1, 191)), Ok(None));
+        let r = ids.decode(4, &to_swarm(&answer, 6, 191)).unwrap().unwrap();
+        assert_eq!(r.to, Addr::Leader(0));
+        // A successor that fails in turn is succeeded again.
+        assert!(ids.succeed(0, 7, 6));
+        assert_eq!(ids.addr(6), Some(Addr::Follower(3)));
+        assert_eq!(ids.system_id(Addr::Leader(0)), Ok(7));
+    }
+
+    #[test]
     fn accept_is_zero_or_one() {
         let mut wire = FW_ANSWER_DATA {
             accept: 2,
@@ -795,7 +903,7 @@ mod tests {
 
     #[test]
     fn status_and_roster_are_not_negotiation() {
-        let ids = SwarmIds { leaders: 1 };
+        let ids = SwarmIds::new(1);
         for m in [
             SwarmMessage::FW_STATUS(Default::default()),
             SwarmMessage::FW_ROSTER(Default::default()),
