@@ -39,6 +39,7 @@
 //! - [`emulate`]: its IO shell: tokio tasks serving each vehicle on the ports
 //!   SITL uses.
 //! - [`report`]: pictures (PNG and SVG), GeoJSON and JSON results.
+//! - [`shutdown`]: Ctrl-C and SIGTERM for the long-running commands.
 //! - [`cli`]: the `firewatch` subcommands, the only place that touches files,
 //!   threads and the terminal.
 //!
@@ -56,3 +57,4 @@ pub mod fleet;
 pub mod link;
 pub mod model;
 pub mod report;
+pub mod shutdown;

@@ -213,6 +213,38 @@ fn a_leader_killed_is_succeeded_by_its_member_with_the_longest_battery() {
 }
 
 #[test]
+fn companions_as_processes_of_their_own_fly_the_mission() {
+    // `--processes`: one `firewatch companion` process per drone (2 leaders,
+    // 8 followers), heard by the runner only through their FW_STATUS.
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/missions/gcs_small.toml"
+    ))
+    .unwrap();
+    let (code, r, out) = fly_with("processes", &text, &["--speedup", SPEEDUP, "--processes"]);
+    assert_eq!(code, Some(0), "full coverage");
+    assert_eq!(r["companion_processes"], 10);
+    assert_eq!(r["flown"].as_array().unwrap().len(), 4);
+    assert_eq!(r["leader_to_leader"], 0);
+    let gap = f(&r, "flown_assignment_m") / f(&r, "centralized_m") - 1.0;
+    assert!(gap <= 0.001, "distance gap {gap}");
+    // The children read the fleet key from the run's directory.
+    assert_eq!(
+        std::fs::read_to_string(out.join("fleet.key"))
+            .unwrap()
+            .len(),
+        64
+    );
+    // Every drone was heard on the medium, with its flight time left.
+    let drones = r["drones"].as_array().unwrap();
+    assert_eq!(drones.len(), 10);
+    assert!(drones
+        .iter()
+        .filter(|d| d["role"]["Follower"].is_u64())
+        .all(|d| d["battery_s"].as_f64().unwrap() > 0.0));
+}
+
+#[test]
 fn a_drone_on_a_real_endpoint_is_flown_by_its_companion() {
     // Follower 6 (instance 9, system id 10) holds a sector in the optimum.
     // A separate vehicle process stands in for its real autopilot: the 10th

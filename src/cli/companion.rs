@@ -101,15 +101,16 @@ pub(super) fn run(a: CompanionArgs) -> Result<(), CliError> {
     rt.block_on(async {
         let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
         let task = tokio::spawn(companion::run(cfg, SimClock::new(a.speedup), None, stop_rx));
-        tokio::signal::ctrl_c()
+        crate::shutdown::requested()
             .await
-            .context("cannot wait for Ctrl-C")?;
+            .context("cannot wait for Ctrl-C or SIGTERM")?;
         let _ = stop_tx.send(true);
         let counters = task
             .await
             .context("the companion task failed")?
             .map_err(|e| CliError::Usage(e.to_string()))?;
-        eprintln!(
+        // On stdout: `firewatch run --processes` reads it.
+        println!(
             "swarm: {} sent, {} received, {} rejected",
             counters.sent,
             counters.received,

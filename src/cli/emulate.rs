@@ -177,7 +177,7 @@ pub(super) fn run(a: EmulateArgs) -> Result<(), CliError> {
         };
         tokio::select! {
             _ = duration => {}
-            r = tokio::signal::ctrl_c() => r.context("cannot wait for Ctrl-C")?,
+            r = crate::shutdown::requested() => r.context("cannot wait for Ctrl-C or SIGTERM")?,
         }
         let _ = stop_tx.send(true);
         let stats = fleet.stats.clone();

@@ -80,9 +80,9 @@ pub(super) fn run(a: RadioArgs) -> Result<(), CliError> {
             obs_tx,
             stop_rx,
         ));
-        tokio::signal::ctrl_c()
+        crate::shutdown::requested()
             .await
-            .context("cannot wait for Ctrl-C")?;
+            .context("cannot wait for Ctrl-C or SIGTERM")?;
         let _ = stop_tx.send(true);
         let stats = medium
             .await

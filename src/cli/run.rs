@@ -32,6 +32,10 @@ pub struct RunArgs {
     /// Give up after this many seconds of wall time.
     #[arg(long, default_value_t = 300.0)]
     wall_limit: f64,
+    /// Run each drone's companion as its own `firewatch companion` process
+    /// (as on a real fleet) instead of a task of the runner.
+    #[arg(long)]
+    processes: bool,
 }
 
 pub(super) fn run_cmd(a: RunArgs) -> Result<(), CliError> {
@@ -53,6 +57,13 @@ pub(super) fn run_cmd(a: RunArgs) -> Result<(), CliError> {
             orbit_speed_mps: f.orbit_speed_mps,
             leader_alt_m: f.leader_alt_m,
             leader_loiter_radius_m: mission.leaders.loiter_radius_m,
+        },
+        processes: match a.processes {
+            true => Some(crate::fleet::processes::Processes {
+                exe: std::env::current_exe().context("cannot find the firewatch executable")?,
+                mission: a.mission.clone(),
+            }),
+            false => None,
         },
     };
     std::fs::create_dir_all(&a.out)

@@ -16,13 +16,12 @@ use crate::coalition::instance::Instance;
 use crate::coalition::protocol::Addr;
 use crate::coalition::protocol::Transmit;
 use crate::drone::succession::RosterMsg;
-use crate::drone::{Phase, Role, Status};
-use crate::link::dialect::{FwPhase, FwRole, SwarmMessage, FW_STATUS_DATA};
-use crate::link::roster;
+use crate::drone::{Phase, Status};
+use crate::link::dialect::SwarmMessage;
 use crate::link::signing::{Key, Signer, Timestamp, Verifier, VerifyStats};
 use crate::link::swarm::{Received, SwarmIds, COMPANION_COMPONENT};
+use crate::link::{roster, status};
 use crate::link::{DeframeStats, Deframer};
-use crate::model::Vec2;
 
 /// What the swarm link hands the drone.
 #[derive(Debug, Clone, PartialEq)]
@@ -163,44 +162,8 @@ impl SwarmLink {
 
     /// Broadcast this companion's FW_STATUS.
     pub async fn send_status(&mut self, s: &Status, inst: &Instance, now: f64) {
-        let origin = inst.scenario.origin;
-        let e7 = |x: f64| (x * 1e7).round() as i32;
-        let (lat, lon, alt) = s.position.unwrap_or((0.0, 0.0, 0.0));
-        let (slat, slon) = s
-            .station
-            .map(|(x, y)| origin.to_wgs84(Vec2::new(x, y)))
-            .unwrap_or((0.0, 0.0));
-        let leader_system = match s.coalition {
-            Some(k) => self.ids.system_id(Addr::Leader(k as u16)).unwrap_or(0),
-            None => 0,
-        };
-        let msg = SwarmMessage::FW_STATUS(FW_STATUS_DATA {
-            time_boot_ms: (now * 1000.0) as u32,
-            lat: e7(lat),
-            lon: e7(lon),
-            relative_alt: (alt * 1000.0) as i32,
-            sector_lat: e7(slat),
-            sector_lon: e7(slon),
-            orbit_radius: if s.sector.is_some() {
-                inst.orbit_radius_m as f32
-            } else {
-                0.0
-            },
-            battery_remaining: s
-                .battery_s
-                .map_or(u16::MAX, |b| b.clamp(0.0, (u16::MAX - 1) as f64) as u16),
-            role: match s.role {
-                _ if s.leads.is_some() => FwRole::FW_ROLE_LEADER,
-                Role::Leader(_) => FwRole::FW_ROLE_LEADER,
-                Role::Follower(_) if s.sector.is_some() => FwRole::FW_ROLE_FOLLOWER,
-                Role::Follower(_) => FwRole::FW_ROLE_SPARE,
-            },
-            coalition: s.coalition.map_or(255, |c| c as u8),
-            sector: s.sector.map_or(255, |c| c as u8),
-            phase: phase_of(s.phase),
-            leader_system,
-        });
-        self.send_msg(&msg).await;
+        let w = status::to_wire(s, inst, &self.ids, now);
+        self.send_msg(&SwarmMessage::FW_STATUS(w)).await;
     }
 
     /// Broadcast a roster as the leader of its coalition (this link's
@@ -245,7 +208,7 @@ impl SwarmLink {
                         SwarmMessage::FW_STATUS(st) => {
                             // A failed leader's system speaks for nobody.
                             if let (Some(phase), Some(from)) =
-                                (phase_from(st.phase), ids.addr(h.system_id as u8))
+                                (status::phase_from(st.phase), ids.addr(h.system_id as u8))
                             {
                                 inbox.push_back(SwarmIn::Status {
                                     from,
@@ -285,33 +248,5 @@ impl SwarmLink {
         c.deframe = self.deframer.stats();
         c.verify = self.verifier.stats();
         c
-    }
-}
-
-fn phase_from(p: FwPhase) -> Option<Phase> {
-    Some(match p {
-        FwPhase::FW_PHASE_BOOT => Phase::Boot,
-        FwPhase::FW_PHASE_NEGOTIATING => Phase::Negotiating,
-        FwPhase::FW_PHASE_TRANSIT => Phase::Transit,
-        FwPhase::FW_PHASE_ORBITING => Phase::Orbiting,
-        FwPhase::FW_PHASE_LOITERING => Phase::Loitering,
-        FwPhase::FW_PHASE_RETURNING => Phase::Returning,
-        FwPhase::FW_PHASE_LANDED => Phase::Landed,
-        FwPhase::FW_PHASE_FAILED => Phase::Failed,
-        #[allow(unreachable_patterns)]
-        _ => return None,
-    })
-}
-
-fn phase_of(p: Phase) -> FwPhase {
-    match p {
-        Phase::Boot => FwPhase::FW_PHASE_BOOT,
-        Phase::Negotiating => FwPhase::FW_PHASE_NEGOTIATING,
-        Phase::Transit => FwPhase::FW_PHASE_TRANSIT,
-        Phase::Orbiting => FwPhase::FW_PHASE_ORBITING,
-        Phase::Loitering => FwPhase::FW_PHASE_LOITERING,
-        Phase::Returning => FwPhase::FW_PHASE_RETURNING,
-        Phase::Landed => FwPhase::FW_PHASE_LANDED,
-        Phase::Failed => FwPhase::FW_PHASE_FAILED,
     }
 }

@@ -1,10 +1,12 @@
 //! `firewatch run`: a whole mission flown on one machine. The emulated fleet
 //! ([`crate::emulate`]), the swarm's radio medium ([`radio`]) and one
-//! companion per drone ([`crate::companion`]), all speaking real MAVLink
+//! companion per drone ([`crate::companion`]: tasks of the runner, or
+//! processes of their own with [`processes`]), all speaking real MAVLink
 //! over loopback sockets, in simulated time; the runner watches the
 //! companions' reports and writes what was flown ([`report`]).
 
 pub mod observe;
+pub mod processes;
 pub mod radio;
 pub mod report;
 pub mod run;

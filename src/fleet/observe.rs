@@ -5,7 +5,7 @@
 //! current, so that a successor's frames count as its coalition leader's.
 
 use crate::coalition::protocol::Addr;
-use crate::link::dialect::SwarmMessage;
+use crate::link::dialect::{SwarmMessage, FW_STATUS_DATA};
 use crate::link::swarm::SwarmIds;
 use crate::link::Deframer;
 
@@ -31,11 +31,17 @@ impl SwarmObserver {
         }
     }
 
-    /// One datagram off the medium.
-    pub fn observe(&mut self, datagram: &[u8]) {
+    /// One datagram off the medium; the FW_STATUS reports in it, by
+    /// source system.
+    pub fn observe(&mut self, datagram: &[u8]) -> Vec<(u8, FW_STATUS_DATA)> {
+        let mut statuses = Vec::new();
         let mut d = Deframer::<SwarmMessage>::new();
         d.push(datagram);
         for (h, _, msg) in d.by_ref() {
+            if let SwarmMessage::FW_STATUS(st) = msg {
+                statuses.push((h.system_id as u8, st));
+                continue;
+            }
             if let SwarmMessage::FW_ROSTER(w) = &msg {
                 self.ids
                     .succeed(w.coalition as u16, h.system_id as u8, w.epoch);
@@ -53,5 +59,6 @@ impl SwarmObserver {
                 _ => self.follower_frames += 1,
             }
         }
+        statuses
     }
 }

@@ -258,6 +258,9 @@ pub struct RunReport {
     pub restorations: Vec<(f64, Option<f64>)>,
     /// Leaders that failed and the members that succeeded them.
     pub successions: Vec<Succession>,
+    /// Companions that ran as processes of their own (`--processes`), 0
+    /// when they were tasks of the runner.
+    pub companion_processes: usize,
     /// Every drone.
     pub drones: Vec<DroneReport>,
     /// Tracks by system id, local metres (in the GeoJSON, not the JSON).
@@ -315,10 +318,22 @@ impl RunReport {
                 x.coalition, x.follower, x.system_id, x.at_s
             );
         }
-        let batt: Vec<f64> = self.drones.iter().filter_map(|d| d.battery_pct).collect();
-        if !batt.is_empty() {
-            let min = batt.iter().cloned().fold(f64::INFINITY, f64::min);
-            s += &format!("battery left: lowest {min:.0} %\n");
+        let lowest = |v: Vec<f64>| v.into_iter().reduce(f64::min);
+        let pct = lowest(self.drones.iter().filter_map(|d| d.battery_pct).collect());
+        let secs = lowest(self.drones.iter().filter_map(|d| d.battery_s).collect());
+        match (pct, secs) {
+            (Some(p), Some(t)) => {
+                s += &format!("battery left: lowest {p:.0} %; least flight time left {t:.0} s\n")
+            }
+            (Some(p), None) => s += &format!("battery left: lowest {p:.0} %\n"),
+            (None, Some(t)) => s += &format!("battery left: least flight time left {t:.0} s\n"),
+            (None, None) => {}
+        }
+        if self.companion_processes > 0 {
+            s += &format!(
+                "companions: {} processes of their own\n",
+                self.companion_processes
+            );
         }
         s
     }

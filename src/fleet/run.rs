@@ -44,6 +44,8 @@ pub struct RunOptions {
     pub wall_limit_s: f64,
     /// Station altitudes, speeds, radii.
     pub flight: Flight,
+    /// One `firewatch companion` process per drone instead of tasks.
+    pub processes: Option<super::processes::Processes>,
 }
 
 /// Why the run could not happen.
@@ -66,6 +68,9 @@ pub enum RunError {
     /// The centralized optimum failed.
     #[error(transparent)]
     Centralized(#[from] crate::coalition::centralized::CentralizedError),
+    /// A companion process did not start.
+    #[error(transparent)]
+    Spawn(#[from] super::processes::SpawnError),
 }
 
 fn io(what: &str) -> impl FnOnce(std::io::Error) -> RunError + '_ {
@@ -163,6 +168,12 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
     let timing = Timing::from_section(&mission.protocol);
     let (status_tx, mut status_rx) = mpsc::channel::<(u8, Status)>(4096);
     let mut companions = Vec::new();
+    let mut children = Vec::new();
+    let key_file = opts.out.join("fleet.key");
+    if opts.processes.is_some() {
+        // The children read the fleet key from a file, as on a drone.
+        std::fs::write(&key_file, key.to_hex()).map_err(io("write fleet.key"))?;
+    }
     // Emulated vehicles by instance, and the mission's real endpoints.
     let mut endpoints: BTreeMap<usize, String> = cfg
         .vehicles
@@ -181,9 +192,22 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
         } else {
             Role::Follower(i - c)
         };
+        let swarm = format!("udpout:{radio_addr}");
+        if let Some(p) = &opts.processes {
+            children.push(super::processes::spawn(
+                p,
+                i,
+                role,
+                endpoint,
+                &swarm,
+                &key_file,
+                opts.speedup,
+            )?);
+            continue;
+        }
         let cc = CompanionConfig {
             autopilot: endpoint.clone(),
-            swarm: format!("udpout:{radio_addr}"),
+            swarm,
             role,
             instance: inst.clone(),
             timing,
@@ -214,8 +238,16 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
         .map(|f| f.at_s)
         .fold(0.0, f64::max);
     let mut tick = tokio::time::interval(std::time::Duration::from_millis(200));
+    // Ctrl-C or SIGTERM ends the run as the wall-time limit does:
+    // companions stopped, report written with what was flown so far.
+    let mut interrupted = std::pin::pin!(crate::shutdown::requested());
     loop {
         tokio::select! {
+            r = &mut interrupted => {
+                r.map_err(io("wait for Ctrl-C or SIGTERM"))?;
+                tracing::warn!("interrupted; stopping the fleet");
+                break;
+            }
             Some((sysid, s)) = status_rx.recv() => {
                 tracker.observe(&inst, clock.now(), sysid, s);
                 if let Ok(mut p) = positions.lock() {
@@ -223,7 +255,18 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
                 }
             }
             Some(frame) = obs_rx.recv() => {
-                observer.observe(&frame);
+                let statuses = observer.observe(&frame);
+                // Companion processes are heard on the medium only.
+                if opts.processes.is_some() {
+                    for (sysid, w) in statuses {
+                        if let Some(s) = crate::link::status::from_wire(sysid, &w, c as u16, &inst) {
+                            tracker.observe(&inst, clock.now(), sysid, s);
+                        }
+                    }
+                    if let Ok(mut p) = positions.lock() {
+                        p.clone_from(tracker.positions());
+                    }
+                }
                 if let Some(to) = gcs {
                     let _ = relay.try_send_to(&frame, to);
                 }
@@ -250,7 +293,17 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
         }
     }
     let _ = stop_tx.send(true);
-    let mut rejected = 0;
+    let companion_processes = children.len();
+    let mut rejected = if children.is_empty() {
+        0
+    } else {
+        tokio::task::spawn_blocking(move || super::processes::stop_all(children))
+            .await
+            .map_err(|e| RunError::Io {
+                what: "stop the companion processes".into(),
+                source: std::io::Error::other(e),
+            })?
+    };
     for t in companions {
         if let Ok(Ok(counters)) = t.await {
             rejected += counters.rejected();
@@ -312,6 +365,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
         swarm_rejected: rejected,
         restorations: tracker.restorations.clone(),
         successions: tracker.successions.clone(),
+        companion_processes,
         drones,
         tracks: tracker.tracks.clone(),
     };

@@ -17,6 +17,7 @@ pub mod deframe;
 pub mod dialect;
 pub mod roster;
 pub mod signing;
+pub mod status;
 pub mod swarm;
 
 pub use deframe::{DeframeStats, Deframer, Signature};
