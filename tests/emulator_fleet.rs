@@ -1,6 +1,7 @@
 //! Fleet-level behaviour of `firewatch emulate` over real sockets on
 //! loopback: the `--gcs` mirror carries every vehicle's frames with its own
-//! system id, and a PX4 instance streams unasked to SITL's ports.
+//! system id, a PX4 instance streams unasked to SITL's ports, and ArduPilot
+//! vehicles can run on UDP as SITL with `--serial0 udpclient:`.
 
 mod common;
 
@@ -76,6 +77,58 @@ fn px4_instances_stream_unasked_to_their_api_and_gcs_ports() {
     let on_gcs = listen(&gcs, Duration::from_secs(2));
     assert_eq!(on_gcs.keys().copied().collect::<Vec<_>>(), vec![1, 2]);
     assert!(on_gcs[&1].contains("GPS_RAW_INT"), "{on_gcs:?}");
+}
+
+#[test]
+fn ardupilot_over_udp_sends_to_its_port_and_answers_whoever_writes() {
+    // `--udp`: instance i sends to base + 10 i, as SITL with `--serial0
+    // udpclient:127.0.0.1:PORT`; a listener there (udpin) is answered.
+    let port = common::free_udp_port_block();
+    let sock = UdpSocket::bind(("127.0.0.1", port + 10)).unwrap();
+    let _emu = common::emulator_with("arducopter", port, 1.0, &["--vehicles", "2", "--udp"]);
+    sock.set_read_timeout(Some(Duration::from_millis(200)))
+        .unwrap();
+    let mut buf = [0u8; 2048];
+    let start = Instant::now();
+    let vehicle = loop {
+        assert!(
+            start.elapsed() < Duration::from_secs(5),
+            "no heartbeat from system 2"
+        );
+        let Ok((n, from)) = sock.recv_from(&mut buf) else {
+            continue;
+        };
+        let mut r = mavlink::MavlinkReader::new(&buf[..n]);
+        if let Ok((h, MavMessage::HEARTBEAT(_))) = r.read_any_message::<MavMessage>() {
+            assert_eq!(h.system_id, 2, "instance 1 sends to base + 10");
+            break from;
+        }
+    };
+    let read =
+        MavMessage::PARAM_REQUEST_READ(mavlink::dialects::ardupilotmega::PARAM_REQUEST_READ_DATA {
+            param_index: -1,
+            target_system: 2,
+            target_component: 1,
+            param_id: "CIRCLE_RADIUS".into(),
+        });
+    let header = mavlink::MavHeader {
+        system_id: 255,
+        component_id: 190,
+        sequence: 0,
+    };
+    let mut frame = Vec::new();
+    mavlink::write_v2_msg(&mut frame, header, &read).unwrap();
+    sock.send_to(&frame, vehicle).unwrap();
+    let start = Instant::now();
+    loop {
+        assert!(start.elapsed() < Duration::from_secs(5), "no PARAM_VALUE");
+        let Ok(n) = sock.recv(&mut buf) else { continue };
+        let mut r = mavlink::MavlinkReader::new(&buf[..n]);
+        if let Ok((_, MavMessage::PARAM_VALUE(p))) = r.read_any_message::<MavMessage>() {
+            assert_eq!(p.param_id.to_str().unwrap(), "CIRCLE_RADIUS");
+            break;
+        }
+    }
 }
 
 #[test]

@@ -1,7 +1,9 @@
 //! Whole missions flown by `firewatch run` over real sockets on loopback:
-//! emulated vehicles, the radio medium and one companion per drone. Each
-//! test flies the paper's Fig. 3 mission (3 ArduPlane leaders, 24 observers)
-//! with one change and checks the report the runner wrote.
+//! emulated vehicles, the radio medium and one companion per drone. The
+//! tests fly the paper's Fig. 3 mission (3 ArduPlane leaders, 24 observers)
+//! with one change each, or the small mission of tests/missions, and check
+//! the report the runner wrote. ArduPilot
+//! vehicles are on TCP (SITL's SERIAL0) unless a test puts them on UDP.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -95,12 +97,21 @@ fn fig3_with_arducopter_followers_reaches_full_coverage_at_the_optimum() {
     }
 }
 
+/// The mission with its ArduPilot vehicles on UDP (as SITL with `--serial0
+/// udpclient:`) instead of TCP.
+fn over_udp(text: &str) -> String {
+    let t = text.replace("speedup = 20\n", "speedup = 20\nardupilot_link = \"udp\"\n");
+    assert!(t.contains("ardupilot_link = \"udp\""));
+    t
+}
+
 #[test]
-fn fig3_with_px4_followers_reaches_full_coverage() {
-    let text = mission_text().replace(
+fn fig3_with_px4_followers_over_udp_reaches_full_coverage() {
+    // PX4 followers on SITL's UDP ports, ArduPlane leaders on UDP too.
+    let text = over_udp(&mission_text().replace(
         "follower_autopilot = \"arducopter\"",
         "follower_autopilot = \"px4\"",
-    );
+    ));
     assert!(text.contains("\"px4\""));
     let (code, r, _) = fly("px4", &text);
     check_full_coverage(code, &r, 0.001);
@@ -150,7 +161,8 @@ fn a_leader_killed_is_succeeded_by_its_member_with_the_longest_battery() {
     // Instance 0 leads coalition 0; it dies at 400 s, after full coverage.
     // At 440 s instance 16 (follower 13, coalition 0's sector 1 in the
     // optimum) dies too: the successor must recruit its replacement.
-    let text = mission_text().replace(
+    // ArduPlane leaders and ArduCopter followers on UDP.
+    let text = over_udp(&mission_text()).replace(
         "speedup = 20\n",
         "speedup = 20\nfaults = [\"400:0:die\", \"440:16:die\"]\n",
     );

@@ -31,11 +31,19 @@ pub struct EmulateArgs {
     #[arg(long, default_value = "127.0.0.1")]
     bind: IpAddr,
     /// First port: ArduPilot instance i listens on TCP base + 10 i (default
-    /// 5760); PX4 instance i sends its API link to UDP base + i (default
-    /// 14540) from base + 40 + i and its GCS link to base + 10 from
-    /// base + 4030 + i, as PX4 SITL does.
+    /// 5760), or with --udp sends to UDP base + 10 i (default 14550); PX4
+    /// instance i sends its API link to UDP base + i (default 14540) from
+    /// base + 40 + i and its GCS link to base + 10 from base + 4030 + i, as
+    /// PX4 SITL does.
     #[arg(long)]
     base_port: Option<u16>,
+    /// ArduPilot vehicles on UDP, as SITL run with `--serial0
+    /// udpclient:127.0.0.1:PORT`: instance i sends to base + 10 i (listen
+    /// there: `mavproxy.py --master udpin:127.0.0.1:14550`) and answers
+    /// whoever last wrote to it. Also `fleet.ardupilot_link = "udp"` in a
+    /// mission.
+    #[arg(long)]
+    udp: bool,
     /// Battery flight time, seconds.
     #[arg(long, default_value_t = 1200.0)]
     flight_time: f64,
@@ -64,6 +72,10 @@ pub struct EmulateArgs {
     #[arg(long, value_name = "MISSION.toml", conflicts_with_all = ["vehicles", "home", "spacing", "profile", "flight_time"])]
     mission: Option<std::path::PathBuf>,
 }
+
+/// Where ArduPilot instance 0 sends with `--udp` (SITL users listen on
+/// 14550).
+const ARDUPILOT_UDP_BASE_PORT: u16 = 14550;
 
 fn parse_home(s: &str) -> Result<GeoOrigin, CliError> {
     let v: Vec<f64> = s
@@ -118,17 +130,24 @@ pub(super) fn run(a: EmulateArgs) -> Result<(), CliError> {
             }
         }
     }
-    let (vehicles, mission_faults) = match &a.mission {
+    let (vehicles, mission_faults, mission_udp) = match &a.mission {
         Some(path) => {
             let m = Mission::load(path)?;
             let scenario = Scenario::generate(&m, m.mission.seed);
-            (mission::vehicles(&m, &scenario), m.fleet.parsed_faults())
+            let udp = m.fleet.ardupilot_link == crate::model::mission::ArdupilotLink::Udp;
+            (
+                mission::vehicles(&m, &scenario),
+                m.fleet.parsed_faults(),
+                udp,
+            )
         }
         None => (
             row(a.vehicles, a.profile, home, a.spacing, a.flight_time),
             Vec::new(),
+            false,
         ),
     };
+    let ardupilot_udp = a.udp || mission_udp;
     let mut faults = mission_faults;
     for f in &a.faults {
         faults.push(Fault::parse(f).map_err(|e| CliError::Usage(format!("--fault {e}")))?);
@@ -137,9 +156,12 @@ pub(super) fn run(a: EmulateArgs) -> Result<(), CliError> {
         vehicles,
         speedup: a.speedup,
         bind: a.bind,
-        base_port: a
-            .base_port
-            .unwrap_or(Profile::Arducopter.default_base_port()),
+        base_port: a.base_port.unwrap_or(if ardupilot_udp {
+            ARDUPILOT_UDP_BASE_PORT
+        } else {
+            Profile::Arducopter.default_base_port()
+        }),
+        ardupilot_udp,
         udp_base_port: a.base_port.unwrap_or(Profile::Px4.default_base_port()),
         udp_gcs_port: None,
         params,

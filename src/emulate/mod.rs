@@ -71,8 +71,13 @@ pub struct FleetConfig {
     /// Address to listen on.
     pub bind: IpAddr,
     /// TCP port of instance 0 of the ArduPilot profiles (instance i listens
-    /// on base + 10 i); SITL's is 5760.
+    /// on base + 10 i); SITL's is 5760. With `ardupilot_udp`, the UDP port
+    /// instance i sends to.
     pub base_port: u16,
+    /// ArduPilot vehicles on UDP instead of TCP, as SITL run with
+    /// `--serial0 udpclient:HOST:base+10i`: each sends from a port of its
+    /// own to base + 10 i and answers whoever last wrote to it.
+    pub ardupilot_udp: bool,
     /// Remote port of PX4 instance 0's API link (SITL's 14540); the other
     /// PX4 ports keep SITL's distance from it (local API + 40 + i, local GCS
     /// + 4030 + i, remote GCS + 10).
@@ -127,6 +132,16 @@ pub fn row(
             }
         })
         .collect()
+}
+
+/// Where a vehicle bound to `bind` sends: loopback when it listens on
+/// every interface.
+fn peer_of(bind: IpAddr) -> IpAddr {
+    if bind.is_unspecified() {
+        IpAddr::from([127, 0, 0, 1])
+    } else {
+        bind
+    }
 }
 
 /// Why the fleet could not start.
@@ -229,11 +244,11 @@ impl Fleet {
             match spec.profile {
                 Profile::Arducopter => {
                     let v = ArduCopter::new(sysid, spec.home, spec.flight_time_s, now);
-                    fleet.spawn_tcp(cfg, i, v, clock, &shutdown).await?;
+                    fleet.spawn_ardupilot(cfg, i, v, clock, &shutdown).await?;
                 }
                 Profile::Arduplane => {
                     let v = ArduPlane::new(sysid, spec.home, spec.flight_time_s, now);
-                    fleet.spawn_tcp(cfg, i, v, clock, &shutdown).await?;
+                    fleet.spawn_ardupilot(cfg, i, v, clock, &shutdown).await?;
                 }
                 Profile::Px4 => {
                     let v = Px4::new(sysid, spec.home, spec.flight_time_s, now);
@@ -244,8 +259,9 @@ impl Fleet {
         Ok(fleet)
     }
 
-    /// Serve instance `i` on TCP base + 10 i, as ArduPilot SITL serves SERIAL0.
-    async fn spawn_tcp<V: Vehicle>(
+    /// Serve ArduPilot instance `i` on port base + 10 i, as SITL serves
+    /// SERIAL0: TCP (it listens), or UDP (it sends there).
+    async fn spawn_ardupilot<V: Vehicle>(
         &mut self,
         cfg: &FleetConfig,
         i: usize,
@@ -259,6 +275,27 @@ impl Fleet {
                 vehicles: cfg.vehicles.len(),
                 base: cfg.base_port,
             })?;
+        if cfg.ardupilot_udp {
+            let bind = SocketAddr::new(cfg.bind, 0);
+            let socket = UdpSocket::bind(bind)
+                .await
+                .map_err(|source| EmulateError::Bind {
+                    addr: bind,
+                    instance: i,
+                    source,
+                })?;
+            let remote = SocketAddr::new(peer_of(cfg.bind), port);
+            let local = socket.local_addr().unwrap_or(bind);
+            self.addrs.push(format!("udp: {local} -> {remote}"));
+            self.endpoints.push(format!("udpin:{remote}"));
+            let stats = Arc::new(LinkStats::default());
+            self.stats.push(stats.clone());
+            let shell = self.shell(cfg, i, clock, stats, shutdown);
+            let links = vec![udp::UdpLink { socket, remote }];
+            self.tasks
+                .push(tokio::spawn(udp::serve(vehicle, links, shell)));
+            return Ok(());
+        }
         let addr = SocketAddr::new(cfg.bind, port);
         let listener = TcpListener::bind(addr)
             .await
@@ -294,12 +331,7 @@ impl Fleet {
                 base: cfg.udp_base_port,
             })
         };
-        // Remote side: loopback when listening on every interface.
-        let peer_ip = if cfg.bind.is_unspecified() {
-            IpAddr::from([127, 0, 0, 1])
-        } else {
-            cfg.bind
-        };
+        let peer_ip = peer_of(cfg.bind);
         let mut links = Vec::new();
         let mut names = Vec::new();
         let mut ends = vec![("API", port(40 + i)?, port(i)?)];

@@ -116,17 +116,25 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
         .await
         .map_err(io("bind the mirror socket"))?;
     let vehicles = fleet_of::vehicles(mission, &inst.scenario);
+    let ardupilot_udp = mission.fleet.ardupilot_link == crate::model::mission::ArdupilotLink::Udp;
     // Ports go by instance number (a drone on a real endpoint leaves a gap).
     let nv = vehicles.iter().map(|v| v.instance + 1).max().unwrap_or(0);
     let cfg = FleetConfig {
-        udp_base_port: free_udp_base(nv).map_err(io("find free UDP ports for PX4"))?,
+        udp_base_port: free_block(4030 + nv, px4_ports(nv), udp_free)
+            .map_err(io("find free UDP ports for PX4"))?,
         vehicles,
         speedup: opts.speedup,
         bind: loopback,
-        // ArduPilot vehicles listen on base + 10 i: a block free right now,
-        // not 0 (which puts instance i on port 10 i, a privileged port that
-        // another run or a system service may hold).
-        base_port: free_tcp_base(nv).map_err(io("find free TCP ports for ArduPilot"))?,
+        // ArduPilot vehicles listen on (TCP) or send to (UDP) base + 10 i: a
+        // block free right now, not 0 (which puts instance i on port 10 i, a
+        // privileged port that another run or a system service may hold).
+        base_port: free_block(
+            10 * nv,
+            ardupilot_ports(nv),
+            if ardupilot_udp { udp_free } else { tcp_free },
+        )
+        .map_err(io("find free ports for ArduPilot"))?,
+        ardupilot_udp,
         // No PX4 GCS links: the runner hears every vehicle through the
         // mirror, and 24 PX4 GCS links at 50 Hz would only load the machine.
         udp_gcs_port: Some(0),
@@ -373,49 +381,45 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
     Ok((report, inst))
 }
 
-/// A UDP port `p` with p + i, p + 40 + i and p + 4030 + i free on
-/// loopback for `n` PX4 instances.
-fn free_udp_base(n: usize) -> std::io::Result<u16> {
+/// Whether a port on loopback is free for UDP, or for TCP.
+fn udp_free(p: usize) -> bool {
+    std::net::UdpSocket::bind(("127.0.0.1", p as u16)).is_ok()
+}
+fn tcp_free(p: usize) -> bool {
+    std::net::TcpListener::bind(("127.0.0.1", p as u16)).is_ok()
+}
+
+/// A port `p` in 20000..65000 - `extent` with every port of `ports(p)`
+/// free (as `free` says) on loopback right now.
+fn free_block(
+    extent: usize,
+    ports: impl Fn(usize) -> Vec<usize>,
+    free: impl Fn(usize) -> bool,
+) -> std::io::Result<u16> {
     for _ in 0..200 {
         let p = std::net::UdpSocket::bind("127.0.0.1:0")?
             .local_addr()?
-            .port();
-        if p as usize + 4030 + n >= 65_000 || p < 20_000 {
+            .port() as usize;
+        if p + extent >= 65_000 || p < 20_000 {
             continue;
         }
-        let mut ports: Vec<usize> = Vec::new();
-        for i in 0..n {
-            ports.extend([p as usize + i, p as usize + 40 + i, p as usize + 4030 + i]);
-        }
-        if ports
-            .iter()
-            .all(|q| std::net::UdpSocket::bind(("127.0.0.1", *q as u16)).is_ok())
-        {
-            return Ok(p);
+        if ports(p).into_iter().all(&free) {
+            return Ok(p as u16);
         }
     }
-    Err(std::io::Error::other(
-        "no free block of UDP ports on loopback",
-    ))
+    Err(std::io::Error::other("no free block of ports on loopback"))
 }
 
-/// A TCP port `p` with p + 10 i free on loopback for `n` ArduPilot
-/// instances (SITL's numbering).
-fn free_tcp_base(n: usize) -> std::io::Result<u16> {
-    for _ in 0..200 {
-        let p = std::net::TcpListener::bind("127.0.0.1:0")?
-            .local_addr()?
-            .port();
-        if p as usize + 10 * n >= 65_000 || p < 20_000 {
-            continue;
-        }
-        if (0..n).all(|i| {
-            std::net::TcpListener::bind(("127.0.0.1", (p as usize + 10 * i) as u16)).is_ok()
-        }) {
-            return Ok(p);
-        }
+/// Ports for `n` PX4 instances from `p`: p + i, p + 40 + i, p + 4030 + i.
+fn px4_ports(n: usize) -> impl Fn(usize) -> Vec<usize> {
+    move |p| {
+        (0..n)
+            .flat_map(|i| [p + i, p + 40 + i, p + 4030 + i])
+            .collect()
     }
-    Err(std::io::Error::other(
-        "no free block of TCP ports on loopback",
-    ))
+}
+
+/// Ports for `n` ArduPilot instances from `p`: p + 10 i (SITL's numbering).
+fn ardupilot_ports(n: usize) -> impl Fn(usize) -> Vec<usize> {
+    move |p| (0..n).map(|i| p + 10 * i).collect()
 }

@@ -18,6 +18,18 @@ pub enum Autopilot {
     Px4,
 }
 
+/// How the companion reaches an emulated ArduPilot vehicle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ArdupilotLink {
+    /// TCP, as SITL serves SERIAL0 on 5760 + 10 i (the companion connects).
+    #[default]
+    Tcp,
+    /// UDP, as SITL run with `--serial0 udpclient:HOST:PORT` (the vehicle
+    /// sends to base + 10 i, where the companion listens).
+    Udp,
+}
+
 /// `[fleet]`
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -43,6 +55,9 @@ pub struct FleetSection {
     /// Simulated time per wall time for `firewatch run` (like SITL's --speedup).
     #[serde(default = "default_speedup")]
     pub speedup: f64,
+    /// Link of the emulated ArduPilot vehicles: "tcp" (default) or "udp".
+    #[serde(default)]
+    pub ardupilot_link: ArdupilotLink,
     /// Drones flown by real autopilots instead of emulated ones: instance
     /// number -> the companion's autopilot endpoint (mavlink address syntax,
     /// e.g. `"3" = "tcpout:127.0.0.1:5760"` for ArduPilot SITL instance 0).
@@ -64,6 +79,7 @@ impl Default for FleetSection {
             orbit_speed_mps: default_orbit_speed(),
             leader_alt_m: default_leader_alt(),
             speedup: default_speedup(),
+            ardupilot_link: ArdupilotLink::Tcp,
             endpoints: Default::default(),
             faults: Vec::new(),
         }
