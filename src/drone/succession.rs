@@ -182,13 +182,17 @@ impl Drone {
     }
 
     /// A roster `r` from `from` (the coalition's leader, as the link
-    /// resolved its system id) at `now`.
+    /// resolved its system id) at `now`. The link hands over only rosters
+    /// that are news ([`crate::link::swarm::SwarmIds::succeed`]: a higher
+    /// epoch, or the same epoch from a lower system id, so that two members
+    /// that took over at once settle on one); for the coalition this drone
+    /// leads, such a roster means another drone leads it now.
     pub fn handle_roster(&mut self, from: Addr, r: &RosterMsg, now: Time) {
         if from != Addr::Leader(r.coalition as u16) {
             return;
         }
         if self.led() == Some(r.coalition) {
-            if r.epoch > self.epoch {
+            if r.epoch >= self.epoch {
                 self.stand_down(r, now);
             }
             return;
@@ -315,12 +319,16 @@ impl Drone {
     /// When succession next needs a look: the roster broadcast of a
     /// leader, the takeover time of a member.
     pub(super) fn succession_timeout(&self) -> Option<Time> {
-        if self.led().is_some() && self.roster.is_some() && !self.deposed {
-            return Some(self.next_roster);
+        if self.phase == Phase::Failed {
+            return None;
         }
+        if self.led().is_some() {
+            return self.roster.as_ref().map(|_| self.next_roster);
+        }
+        // Only a member on station takes over (`check_leader`).
         self.watch
             .as_ref()
-            .filter(|w| w.on_station())
+            .filter(|w| w.on_station() && self.phase == Phase::Orbiting)
             .and_then(|w| w.takeover_at())
     }
 }

@@ -147,16 +147,17 @@ impl SwarmIds {
     }
 
     /// A roster of `epoch` for `coalition` came from system `system_id`:
-    /// true when it is news (an epoch above the last one heard, or the
-    /// acting leader's own at the same epoch); the sender then leads the
-    /// coalition. Rosters of an older epoch, or of the same epoch from
-    /// another system, are stale and change nothing.
+    /// true when it is news (an epoch above the last one heard, the acting
+    /// leader's own at the same epoch, or the same epoch from a lower system
+    /// id: two members that took over at once settle on the lower one on
+    /// every link); the sender then leads the coalition. Rosters of an older
+    /// epoch, or of the same epoch from a higher system id, change nothing.
     pub fn succeed(&mut self, coalition: u16, system_id: u8, epoch: u32) -> bool {
         if coalition >= self.leaders || system_id == 0 {
             return false;
         }
         match self.acting.get(&coalition) {
-            Some(&(s, e)) if epoch < e || (epoch == e && s != system_id) => false,
+            Some(&(s, e)) if epoch < e || (epoch == e && system_id > s) => false,
             _ => {
                 self.acting.insert(coalition, (system_id, epoch));
                 true
@@ -806,16 +807,21 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_sender_that_is_not_who_the_message_says_is_refused() {
-        let ids = SwarmIds::new(2);
-        let bid = Message::Bid(Bid {
+    /// Leader 0 bids for follower 1's sector 0.
+    fn leader0_bid_to_follower1() -> Message {
+        Message::Bid(Bid {
             leader: 0,
             follower: 1,
             seq: 3,
             sector: 0,
             amount: 1.0,
-        });
+        })
+    }
+
+    #[test]
+    fn a_sender_that_is_not_who_the_message_says_is_refused() {
+        let ids = SwarmIds::new(2);
+        let bid = leader0_bid_to_follower1();
         let wire = to_swarm(&bid, 4, COMPANION_COMPONENT);
         assert!(ids.decode(1, &wire).unwrap().is_some());
         assert_eq!(
@@ -841,7 +847,7 @@ mod tests {
         assert_eq!(ids.acting(0), (1, 0));
         assert!(ids.succeed(0, 1, 4), "the leader's own roster");
         assert!(ids.succeed(0, 6, 5), "a higher epoch from its member");
-        assert!(!ids.succeed(0, 1, 5), "the old leader, same epoch: stale");
+        assert!(!ids.succeed(0, 7, 5), "same epoch, higher system id: stale");
         assert!(!ids.succeed(0, 1, 2), "an older epoch: stale");
         assert!(!ids.succeed(2, 6, 9), "no coalition 2");
         assert_eq!(ids.acting(0), (6, 5));
@@ -849,13 +855,7 @@ mod tests {
         assert_eq!(ids.addr(6), Some(Addr::Leader(0)));
         assert_eq!(ids.addr(1), None);
         assert_eq!(ids.addr(2), Some(Addr::Leader(1)));
-        let bid = Message::Bid(Bid {
-            leader: 0,
-            follower: 1,
-            seq: 3,
-            sector: 0,
-            amount: 1.0,
-        });
+        let bid = leader0_bid_to_follower1();
         // The successor's bid to follower 1 (system 4) decodes; the same bid
         // from the failed leader is refused; a frame to it is for nobody.
         let wire = to_swarm(&bid, 4, COMPANION_COMPONENT);
@@ -878,6 +878,10 @@ mod tests {
         assert!(ids.succeed(0, 7, 6));
         assert_eq!(ids.addr(6), Some(Addr::Follower(3)));
         assert_eq!(ids.system_id(Addr::Leader(0)), Ok(7));
+        // Two members that took over at once: the lower system id leads.
+        assert!(ids.succeed(0, 5, 6));
+        assert!(!ids.succeed(0, 7, 6));
+        assert_eq!(ids.system_id(Addr::Leader(0)), Ok(5));
     }
 
     #[test]
