@@ -174,11 +174,6 @@ impl SwarmLink {
         self.send_msg(&SwarmMessage::FW_ROSTER(w)).await;
     }
 
-    /// The link's numbering now.
-    pub fn ids(&self) -> &SwarmIds {
-        &self.ids
-    }
-
     /// The next message received (verified).
     pub async fn recv(&mut self) -> Option<SwarmIn> {
         loop {
