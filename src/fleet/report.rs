@@ -35,6 +35,10 @@ pub struct Tracker {
     pub restorations: Vec<(f64, Option<f64>)>,
     /// Every leader succession, in the order the runner first heard it.
     pub successions: Vec<Succession>,
+    /// Since when every coalition has had a leader on station, without a
+    /// break.
+    pub led_since: Option<f64>,
+    coalitions: usize,
     seen: BTreeMap<u8, f64>,
     now: f64,
 }
@@ -60,6 +64,7 @@ impl Tracker {
     pub fn new(inst: &Instance) -> Tracker {
         Tracker {
             places: inst.places().len(),
+            coalitions: inst.coalitions.len(),
             ..Default::default()
         }
     }
@@ -127,6 +132,11 @@ impl Tracker {
         } else if self.full_since.take().is_some() {
             self.restorations.push((self.now, None));
         }
+        if self.leaders_on_station() {
+            self.led_since.get_or_insert(self.now);
+        } else {
+            self.led_since = None;
+        }
     }
 
     /// Fraction of the places with an orbiting follower.
@@ -163,10 +173,11 @@ impl Tracker {
         v
     }
 
-    /// True when each of the `coalitions` has a leader on station, as
-    /// freshly reported: the mission's leader loitering over the centre, or
-    /// the successor of a failed one orbiting its sector.
-    pub fn leaders_on_station(&self, coalitions: usize) -> bool {
+    /// True when every coalition has a leader on station, as freshly
+    /// reported: the mission's leader loitering over the centre, or the
+    /// successor of a failed one orbiting its sector.
+    pub fn leaders_on_station(&self) -> bool {
+        let coalitions = self.coalitions;
         let mut led = vec![false; coalitions];
         for (id, s) in &self.last {
             let fresh = self

@@ -26,9 +26,9 @@ use crate::link::signing::Key;
 use crate::link::swarm::SwarmIds;
 use crate::model::{Mission, Scenario};
 
-/// Simulated seconds the fleet keeps flying after full coverage (and until
-/// every leader loiters over its centre), so that a ground station sees the
-/// orbits.
+/// Simulated seconds the fleet keeps flying with full coverage and every
+/// leader on station (and after the last injected fault), so that a ground
+/// station sees the orbits and the loiters.
 const HOLD_AFTER_COVERAGE_S: f64 = 20.0;
 
 /// How to fly it.
@@ -290,10 +290,11 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
                 let now = clock.now();
                 tracker.tick(now);
                 // Full now, for a while, past the last injected fault, and
-                // every leader loitering over its centre.
-                let done = tracker.full_since.is_some_and(|t| now >= t + HOLD_AFTER_COVERAGE_S)
-                    && now >= last_fault + HOLD_AFTER_COVERAGE_S
-                    && tracker.leaders_on_station(c);
+                // every coalition's leader on station for a while too.
+                let held = |since: Option<f64>| since.is_some_and(|t| now >= t + HOLD_AFTER_COVERAGE_S);
+                let done = held(tracker.full_since)
+                    && held(tracker.led_since)
+                    && now >= last_fault + HOLD_AFTER_COVERAGE_S;
                 if done || wall.elapsed().as_secs_f64() > opts.wall_limit_s {
                     break;
                 }
