@@ -98,9 +98,11 @@ pub(super) fn run_cmd(a: RunArgs) -> Result<(), CliError> {
     };
     let central = record(centralized.0.clone(), 0);
     let flown = record(report.flown.clone(), report.radio.frames);
-    crate::report::fig3::draw(
+    crate::report::fig3::draw_flown(
         &inst,
-        &[(Method::Centralized, &central), (Method::Auction, &flown)],
+        &central,
+        &flown,
+        &report.tracks,
         &a.out.join("mission"),
     )
     .context("cannot draw the mission")?;

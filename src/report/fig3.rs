@@ -1,8 +1,12 @@
 //! The paper's Fig. 3: one scenario, one panel per method side by side: the
 //! fire zone (dashed), the leaders and their coalition zones cut into sectors,
 //! the sector points, eligible followers as green circles and the rest as red
-//! stars, and a line from each member to its sector point.
+//! stars, and a line from each member to its sector point. The mission a
+//! `firewatch run` flew is drawn the same way beside the optimum, with each
+//! drone's track and a ring on every sector point orbited at the end
+//! ([`draw_flown`]).
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use plotters::coord::Shift;
@@ -17,12 +21,58 @@ use crate::model::Vec2;
 
 const PANEL: u32 = 640;
 
-/// Write `<base>.png` and `<base>.svg`.
+/// Tracks by system id, local metres.
+pub type Tracks = BTreeMap<u8, Vec<Vec2>>;
+
+/// One panel: its name, the assignment, and the tracks flown (a run).
+struct Panel<'a> {
+    name: &'a str,
+    rec: &'a MethodRecord,
+    tracks: Option<&'a Tracks>,
+}
+
+/// Write `<base>.png` and `<base>.svg`, a panel per method.
 pub fn draw(
     inst: &Instance,
     panels: &[(Method, &MethodRecord)],
     base: &Path,
 ) -> Result<(), DrawError> {
+    let panels: Vec<Panel> = panels
+        .iter()
+        .map(|(m, rec)| Panel {
+            name: m.name(),
+            rec,
+            tracks: None,
+        })
+        .collect();
+    draw_panels(inst, &panels, base)
+}
+
+/// Write `<base>.png` and `<base>.svg` of a flown mission: the centralized
+/// optimum, and what was flown with the drones' `tracks`.
+pub fn draw_flown(
+    inst: &Instance,
+    central: &MethodRecord,
+    flown: &MethodRecord,
+    tracks: &Tracks,
+    base: &Path,
+) -> Result<(), DrawError> {
+    let panels = [
+        Panel {
+            name: Method::Centralized.name(),
+            rec: central,
+            tracks: None,
+        },
+        Panel {
+            name: "flown",
+            rec: flown,
+            tracks: Some(tracks),
+        },
+    ];
+    draw_panels(inst, &panels, base)
+}
+
+fn draw_panels(inst: &Instance, panels: &[Panel], base: &Path) -> Result<(), DrawError> {
     register_fonts();
     let size = (PANEL * panels.len().max(1) as u32, PANEL + 40);
     png_and_svg!(base, size, |root| render(root, inst, panels))
@@ -33,7 +83,7 @@ type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::Er
 fn render<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     inst: &Instance,
-    panels: &[(Method, &MethodRecord)],
+    panels: &[Panel],
 ) -> DrawResult<DB> {
     root.fill(&WHITE)?;
     let areas = root.split_evenly((1, panels.len().max(1)));
@@ -41,16 +91,17 @@ fn render<DB: DrawingBackend>(
     let km = |p: Vec2| (p.x / 1000.0, p.y / 1000.0);
     let best = panels
         .iter()
-        .find(|(m, _)| *m == Method::Centralized)
-        .map(|(_, r)| r.total_distance_m);
-    for (area, (method, rec)) in areas.iter().zip(panels) {
+        .find(|p| p.name == Method::Centralized.name())
+        .map(|p| p.rec.total_distance_m);
+    for (area, panel) in areas.iter().zip(panels) {
+        let rec = panel.rec;
         let gap = best
             .filter(|b| *b > 0.0)
             .map(|b| (rec.total_distance_m - b) / b * 100.0)
             .unwrap_or(0.0);
         let title = format!(
             "{}: {} filled, {:.1} km (+{:.2} %)",
-            method.name(),
+            panel.name,
             rec.filled,
             rec.total_distance_m / 1000.0,
             gap
@@ -121,13 +172,38 @@ fn render<DB: DrawingBackend>(
                 )))?;
             }
         }
-        for a in &rec.assignment {
-            let from = inst.followers()[a.drone].pos;
-            let to = inst.coalitions[a.coalition].sectors[a.sector].pos;
-            chart.draw_series(std::iter::once(PathElement::new(
-                vec![km(from), km(to)],
-                RGBColor(30, 90, 200).stroke_width(2),
-            )))?;
+        if let Some(tracks) = panel.tracks {
+            // Leaders' tracks dark, followers' green; the orbits of the
+            // members as rings on their sector points.
+            let c = inst.coalitions.len();
+            for (&id, track) in tracks {
+                let colour = if (id as usize) <= c {
+                    RGBColor(60, 60, 60).mix(0.6)
+                } else {
+                    RGBColor(0, 140, 60).mix(0.8)
+                };
+                chart.draw_series(std::iter::once(PathElement::new(
+                    track.iter().map(|p| km(*p)).collect::<Vec<_>>(),
+                    colour.stroke_width(1),
+                )))?;
+            }
+            for a in &rec.assignment {
+                let at = inst.coalitions[a.coalition].sectors[a.sector].pos;
+                chart.draw_series(std::iter::once(Circle::new(
+                    km(at),
+                    7,
+                    RGBColor(0, 140, 60).stroke_width(2),
+                )))?;
+            }
+        } else {
+            for a in &rec.assignment {
+                let from = inst.followers()[a.drone].pos;
+                let to = inst.coalitions[a.coalition].sectors[a.sector].pos;
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![km(from), km(to)],
+                    RGBColor(30, 90, 200).stroke_width(2),
+                )))?;
+            }
         }
         for f in inst.followers() {
             if inst.eligible_anywhere(f.id) {
