@@ -124,3 +124,59 @@ impl Params {
         Ok(i)
     }
 }
+
+/// What a message of the parameter protocol asks of the table.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParamRequest {
+    /// PARAM_REQUEST_LIST: every parameter.
+    List,
+    /// PARAM_REQUEST_READ of an existing parameter, by index.
+    Read(usize),
+    /// PARAM_SET, its value decoded.
+    Set {
+        /// Parameter name.
+        name: String,
+        /// Value as the autopilot stores it.
+        value: f32,
+    },
+}
+
+impl Params {
+    /// The parameter request in `msg` for system `sysid` (or every system),
+    /// values decoded per `enc`; `None` for any other message or system,
+    /// and for a read of a parameter that does not exist (the autopilots
+    /// answer nothing then).
+    pub fn request(&self, msg: &MavMessage, sysid: u8, enc: Encoding) -> Option<ParamRequest> {
+        let mine = |t: u8| t == sysid || t == 0;
+        match msg {
+            MavMessage::PARAM_REQUEST_LIST(p) if mine(p.target_system) => Some(ParamRequest::List),
+            MavMessage::PARAM_REQUEST_READ(p) if mine(p.target_system) => {
+                let i = if p.param_index >= 0 {
+                    Some(p.param_index as usize)
+                } else {
+                    self.find(&param_name(&p.param_id))
+                };
+                i.filter(|i| *i < self.len()).map(ParamRequest::Read)
+            }
+            MavMessage::PARAM_SET(p) if mine(p.target_system) => {
+                let name = param_name(&p.param_id);
+                let value = self.decode(&name, p.param_value, enc);
+                Some(ParamRequest::Set { name, value })
+            }
+            _ => None,
+        }
+    }
+}
+
+impl ParamRequest {
+    /// Carry it out: `set` applies a PARAM_SET as the autopilot does (its
+    /// side effects included) and gives the parameter's index, or `None`
+    /// when refused (no answer then). The indices to answer with PARAM_VALUE.
+    pub fn serve(self, params: usize, set: impl FnOnce(&str, f32) -> Option<usize>) -> Vec<usize> {
+        match self {
+            ParamRequest::List => (0..params).collect(),
+            ParamRequest::Read(i) => vec![i],
+            ParamRequest::Set { name, value } => set(&name, value).into_iter().collect(),
+        }
+    }
+}

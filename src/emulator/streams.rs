@@ -59,6 +59,50 @@ pub fn ardupilot_group(stream: u8) -> &'static [u32] {
 /// Stream groups that MAV_DATA_STREAM_ALL (0) covers.
 pub const ALL_GROUPS: [u8; 5] = [2, 6, 10, 11, 12];
 
+/// ArduPilot's SERIAL0 stream-rate parameters and the stream group each
+/// sets.
+pub const SR0_PARAMS: [(&str, u8); 5] = [
+    ("SR0_EXT_STAT", 2),
+    ("SR0_POSITION", 6),
+    ("SR0_EXTRA1", 10),
+    ("SR0_EXTRA2", 11),
+    ("SR0_EXTRA3", 12),
+];
+
+/// The stream group an SR0_ parameter sets.
+pub fn stream_group_of(param: &str) -> Option<u8> {
+    SR0_PARAMS
+        .iter()
+        .find(|(n, _)| *n == param)
+        .map(|(_, g)| *g)
+}
+
+/// The SR0_ parameter that holds a stream group's rate.
+pub fn sr0_param_of(group: u8) -> Option<&'static str> {
+    SR0_PARAMS
+        .iter()
+        .find(|(_, g)| *g == group)
+        .map(|(n, _)| *n)
+}
+
+/// The (group, rate in Hz) pairs a REQUEST_DATA_STREAM asks for: stream 0
+/// is every group, start_stop 0 stops them. (Deprecated in MAVLink since
+/// 2015, still sent by pymavlink and MAVProxy, and answered by ArduPilot.)
+#[allow(deprecated)]
+pub fn data_stream_request(
+    r: &mavlink::dialects::ardupilotmega::REQUEST_DATA_STREAM_DATA,
+) -> Vec<(u8, f32)> {
+    let rate = if r.start_stop == 0 {
+        0.0
+    } else {
+        r.req_message_rate as f32
+    };
+    match r.req_stream_id as u8 {
+        0 => ALL_GROUPS.iter().map(|g| (*g, rate)).collect(),
+        id => vec![(id, rate)],
+    }
+}
+
 /// Due times of the streamed messages.
 #[derive(Debug, Clone, Default)]
 pub struct Streams {
@@ -76,6 +120,15 @@ impl Streams {
             _ => {
                 self.active.remove(&id);
             }
+        }
+    }
+
+    /// Stream every message of ArduPilot stream group `group` at `hz`
+    /// (0: stop them) from `now`.
+    pub fn set_group(&mut self, group: u8, hz: f32, now: f64) {
+        let interval = (hz > 0.0).then(|| 1.0 / hz as f64);
+        for m in ardupilot_group(group) {
+            self.set(*m, interval, now);
         }
     }
 

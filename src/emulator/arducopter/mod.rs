@@ -17,8 +17,8 @@ mod flight;
 
 use super::battery::Battery;
 use super::multicopter::{Enu, Limits, Multicopter};
-use super::params::{param_name, Encoding, ParamError, Params};
-use super::streams::{ardupilot_group, Streams, ALL_GROUPS};
+use super::params::{Encoding, ParamError, Params};
+use super::streams::{data_stream_request, sr0_param_of, stream_group_of, Streams};
 use super::telemetry::Snapshot;
 use crate::model::GeoOrigin;
 
@@ -53,18 +53,6 @@ const KNOWN_MODES: [u32; 8] = [
     mode::BRAKE,
 ];
 const FORCE_ARM: f32 = 21196.0;
-/// SERIAL0 stream-rate parameters and the stream group each sets.
-const SR_PARAMS: [(&str, u8); 5] = [
-    ("SR0_EXT_STAT", 2),
-    ("SR0_POSITION", 6),
-    ("SR0_EXTRA1", 10),
-    ("SR0_EXTRA2", 11),
-    ("SR0_EXTRA3", 12),
-];
-
-fn stream_group_of(param: &str) -> Option<u8> {
-    SR_PARAMS.iter().find(|(n, _)| *n == param).map(|(_, g)| *g)
-}
 
 /// Physics step, seconds (50 Hz and more, independent of the streams).
 pub const PHYSICS_DT: f64 = 0.02;
@@ -264,6 +252,13 @@ impl ArduCopter {
         if self.dead {
             return;
         }
+        if let Some(req) = self.params.request(msg, self.sysid, Encoding::CCast) {
+            let len = self.params.len();
+            for i in req.serve(len, |name, value| self.set_param(name, value, now).ok()) {
+                self.param_value(i);
+            }
+            return;
+        }
         match msg {
             MavMessage::SET_MODE(m) if self.for_me(m.target_system) => {
                 // SET_MODE has no COMMAND_ACK on ArduPilot 4.x beyond the
@@ -287,45 +282,13 @@ impl ArduCopter {
             MavMessage::SET_POSITION_TARGET_GLOBAL_INT(t) if self.for_me(t.target_system) => {
                 self.position_target(t, now);
             }
-            MavMessage::PARAM_REQUEST_LIST(p) if self.for_me(p.target_system) => {
-                for i in 0..self.params.len() {
-                    self.param_value(i);
-                }
-            }
-            MavMessage::PARAM_REQUEST_READ(p) if self.for_me(p.target_system) => {
-                let name = param_name(&p.param_id);
-                let i = if p.param_index >= 0 {
-                    Some(p.param_index as usize)
-                } else {
-                    self.params.find(&name)
-                };
-                if let Some(i) = i.filter(|i| *i < self.params.len()) {
-                    self.param_value(i);
-                }
-            }
-            MavMessage::PARAM_SET(p) if self.for_me(p.target_system) => {
-                if let Ok(i) = self.set_param(&param_name(&p.param_id), p.param_value, now) {
-                    self.param_value(i);
-                }
-            }
             MavMessage::REQUEST_DATA_STREAM(r) if self.for_me(r.target_system) => {
-                let id = r.req_stream_id as u8;
-                let groups: Vec<u8> = if id == 0 {
-                    ALL_GROUPS.to_vec()
-                } else {
-                    vec![id]
-                };
-                let rate = if r.start_stop == 0 {
-                    0.0
-                } else {
-                    r.req_message_rate as f32
-                };
-                for g in groups {
-                    // ArduPilot keeps the rate in the SRn_ parameter.
-                    if let Some(name) = SR_PARAMS.iter().find(|(_, gg)| *gg == g).map(|(n, _)| *n) {
+                for (g, rate) in data_stream_request(r) {
+                    // ArduPilot keeps the rate in the SR0_ parameter.
+                    if let Some(name) = sr0_param_of(g) {
                         let _ = self.params.set(name, rate);
                     }
-                    self.set_group_rate(g, rate, now);
+                    self.streams.set_group(g, rate, now);
                 }
             }
             // Accepted only from the ground station SYSID_MYGCS names.
@@ -346,16 +309,9 @@ impl ArduCopter {
     pub fn set_param(&mut self, name: &str, value: f32, now: f64) -> Result<usize, ParamError> {
         let i = self.params.set(name, value)?;
         if let Some(g) = stream_group_of(name) {
-            self.set_group_rate(g, self.params.get(name), now);
+            self.streams.set_group(g, self.params.get(name), now);
         }
         Ok(i)
-    }
-
-    fn set_group_rate(&mut self, group: u8, hz: f32, now: f64) {
-        let interval = (hz > 0.0).then(|| 1.0 / hz as f64);
-        for m in ardupilot_group(group) {
-            self.streams.set(*m, interval, now);
-        }
     }
 
     fn param_value(&mut self, i: usize) {

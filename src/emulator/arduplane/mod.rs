@@ -20,8 +20,8 @@ mod telemetry;
 use super::battery::Battery;
 use super::fixedwing::{FixedWing, Limits};
 use super::multicopter::Enu;
-use super::params::{ParamError, Params};
-use super::streams::{ardupilot_group, Streams, ALL_GROUPS};
+use super::params::{Encoding, ParamError, Params};
+use super::streams::{data_stream_request, sr0_param_of, stream_group_of, Streams, SR0_PARAMS};
 use super::telemetry::Snapshot;
 use super::vehicle::{Link, Vehicle};
 use crate::model::{GeoOrigin, Vec2};
@@ -67,26 +67,9 @@ const KNOWN_MODES: [u32; 9] = [
 const FORCE_ARM: f32 = 21196.0;
 /// ArduPlane's loiter radius when WP_LOITER_RAD is too small (m).
 const LOITER_RADIUS_DEFAULT: f64 = 60.0;
-/// SERIAL0 stream-rate parameters and the stream group each sets.
-const SR_PARAMS: [(&str, u8); 5] = [
-    ("SR0_EXT_STAT", 2),
-    ("SR0_POSITION", 6),
-    ("SR0_EXTRA1", 10),
-    ("SR0_EXTRA2", 11),
-    ("SR0_EXTRA3", 12),
-];
 
 /// Physics step, seconds (50 Hz, independent of the streams).
 pub const PHYSICS_DT: f64 = 0.02;
-
-/// A parameter name from its fixed-size, NUL-padded MAVLink field.
-fn param_name(id: &mavlink::types::CharArray<16>) -> String {
-    id.to_str().unwrap_or("").trim_end_matches('\0').to_owned()
-}
-
-fn stream_group_of(param: &str) -> Option<u8> {
-    SR_PARAMS.iter().find(|(n, _)| *n == param).map(|(_, g)| *g)
-}
 
 /// Where the navigation flies to (ArduPlane's `next_WP_loc`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -222,8 +205,8 @@ impl ArduPlane {
             streams: Streams::default(),
             out: VecDeque::new(),
         };
-        for (name, group) in SR_PARAMS {
-            p.set_group_rate(group, p.params.get(name), now);
+        for (name, group) in SR0_PARAMS {
+            p.streams.set_group(group, p.params.get(name), now);
         }
         p.text(
             MavSeverity::MAV_SEVERITY_INFO,
@@ -350,6 +333,13 @@ impl ArduPlane {
         if self.dead {
             return;
         }
+        if let Some(req) = self.params.request(msg, self.sysid, Encoding::CCast) {
+            let len = self.params.len();
+            for i in req.serve(len, |name, value| self.set_param(name, value, now).ok()) {
+                self.param_value(i);
+            }
+            return;
+        }
         match msg {
             MavMessage::SET_MODE(m) if self.for_me(m.target_system) => {
                 // ArduPilot acks SET_MODE with a COMMAND_ACK for "command 11",
@@ -371,45 +361,13 @@ impl ArduPlane {
             MavMessage::SET_POSITION_TARGET_GLOBAL_INT(t) if self.for_me(t.target_system) => {
                 self.position_target(t);
             }
-            MavMessage::PARAM_REQUEST_LIST(p) if self.for_me(p.target_system) => {
-                for i in 0..self.params.len() {
-                    self.param_value(i);
-                }
-            }
-            MavMessage::PARAM_REQUEST_READ(p) if self.for_me(p.target_system) => {
-                let name = param_name(&p.param_id);
-                let i = if p.param_index >= 0 {
-                    Some(p.param_index as usize)
-                } else {
-                    self.params.find(&name)
-                };
-                if let Some(i) = i.filter(|i| *i < self.params.len()) {
-                    self.param_value(i);
-                }
-            }
-            MavMessage::PARAM_SET(p) if self.for_me(p.target_system) => {
-                if let Ok(i) = self.set_param(&param_name(&p.param_id), p.param_value, now) {
-                    self.param_value(i);
-                }
-            }
             MavMessage::REQUEST_DATA_STREAM(r) if self.for_me(r.target_system) => {
-                let id = r.req_stream_id as u8;
-                let groups: Vec<u8> = if id == 0 {
-                    ALL_GROUPS.to_vec()
-                } else {
-                    vec![id]
-                };
-                let rate = if r.start_stop == 0 {
-                    0.0
-                } else {
-                    r.req_message_rate as f32
-                };
-                for g in groups {
-                    // ArduPilot keeps the rate in the SRn_ parameter.
-                    if let Some(name) = SR_PARAMS.iter().find(|(_, gg)| *gg == g).map(|(n, _)| *n) {
+                for (g, rate) in data_stream_request(r) {
+                    // ArduPilot keeps the rate in the SR0_ parameter.
+                    if let Some(name) = sr0_param_of(g) {
                         let _ = self.params.set(name, rate);
                     }
-                    self.set_group_rate(g, rate, now);
+                    self.streams.set_group(g, rate, now);
                 }
             }
             _ => {}
@@ -421,16 +379,9 @@ impl ArduPlane {
     pub fn set_param(&mut self, name: &str, value: f32, now: f64) -> Result<usize, ParamError> {
         let i = self.params.set(name, value)?;
         if let Some(g) = stream_group_of(name) {
-            self.set_group_rate(g, self.params.get(name), now);
+            self.streams.set_group(g, self.params.get(name), now);
         }
         Ok(i)
-    }
-
-    fn set_group_rate(&mut self, group: u8, hz: f32, now: f64) {
-        let interval = (hz > 0.0).then(|| 1.0 / hz as f64);
-        for m in ardupilot_group(group) {
-            self.streams.set(*m, interval, now);
-        }
     }
 
     fn param_value(&mut self, i: usize) {

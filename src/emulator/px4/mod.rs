@@ -18,7 +18,7 @@ mod flight;
 
 use super::battery::Battery;
 use super::multicopter::{Enu, Limits, Multicopter};
-use super::params::{param_name, Encoding, ParamError, Params};
+use super::params::{Encoding, ParamError, ParamRequest, Params};
 use super::streams::{ids, Streams};
 use super::telemetry::Snapshot;
 use super::vehicle::{Link, Vehicle, VehicleFault};
@@ -303,6 +303,19 @@ impl Px4 {
             return;
         }
         let link = link.min(LINK_GCS);
+        if let Some(req) = self.params.request(msg, self.sysid, Encoding::Bytewise) {
+            // PX4 answers a read on its link and broadcasts a new value on
+            // every link.
+            let to = match req {
+                ParamRequest::Set { .. } => Link::All,
+                _ => Link::Only(link),
+            };
+            let params = &mut self.params;
+            for i in req.serve(params.len(), |name, value| params.set(name, value).ok()) {
+                self.param_value(to, i);
+            }
+            return;
+        }
         match msg {
             MavMessage::COMMAND_LONG(c) if self.for_me(c.target_system) => {
                 let p = [
@@ -333,38 +346,13 @@ impl Px4 {
             MavMessage::SET_POSITION_TARGET_GLOBAL_INT(t) if self.for_me(t.target_system) => {
                 self.setpoint_global(t, now);
             }
-            MavMessage::PARAM_REQUEST_LIST(p) if self.for_me(p.target_system) => {
-                for i in 0..self.params.len() {
-                    self.param_value(link, i);
-                }
-            }
-            MavMessage::PARAM_REQUEST_READ(p) if self.for_me(p.target_system) => {
-                let i = if p.param_index >= 0 {
-                    Some(p.param_index as usize)
-                } else {
-                    self.params.find(&param_name(&p.param_id))
-                };
-                if let Some(i) = i.filter(|i| *i < self.params.len()) {
-                    self.param_value(link, i);
-                }
-            }
-            MavMessage::PARAM_SET(p) if self.for_me(p.target_system) => {
-                let name = param_name(&p.param_id);
-                let value = self.params.decode(&name, p.param_value, Encoding::Bytewise);
-                if let Ok(i) = self.params.set(&name, value) {
-                    // PX4 broadcasts the new value on every link.
-                    if let Some(m) = self.params.value_msg(i, Encoding::Bytewise) {
-                        self.out.push_back((Link::All, m));
-                    }
-                }
-            }
             _ => {}
         }
     }
 
-    fn param_value(&mut self, link: u8, i: usize) {
+    fn param_value(&mut self, to: Link, i: usize) {
         if let Some(m) = self.params.value_msg(i, Encoding::Bytewise) {
-            self.out.push_back((Link::Only(link), m));
+            self.out.push_back((to, m));
         }
     }
 
