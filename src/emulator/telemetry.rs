@@ -44,6 +44,32 @@ pub struct Snapshot {
     pub vehicle_type: apm::MavType,
 }
 
+/// A STATUSTEXT, as every personality tells its operator.
+pub fn statustext(severity: apm::MavSeverity, text: &str) -> MavMessage {
+    MavMessage::STATUSTEXT(apm::STATUSTEXT_DATA {
+        severity,
+        text: text.into(),
+        id: 0,
+        chunk_seq: 0,
+    })
+}
+
+/// The COMMAND_ACK of `command` with `result`, to whoever sent it.
+pub fn command_ack(
+    command: apm::MavCmd,
+    result: apm::MavResult,
+    to: &mavlink::MavHeader,
+) -> MavMessage {
+    MavMessage::COMMAND_ACK(apm::COMMAND_ACK_DATA {
+        command,
+        result,
+        progress: 0,
+        result_param2: 0,
+        target_system: to.system_id as u8,
+        target_component: to.component_id,
+    })
+}
+
 /// ArduCopter's HEARTBEAT for `custom_mode`.
 pub fn heartbeat_copter(custom_mode: u32, armed: bool, status: apm::MavState) -> MavMessage {
     use apm::MavModeFlag as F;

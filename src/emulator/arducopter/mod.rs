@@ -19,7 +19,7 @@ use super::battery::Battery;
 use super::multicopter::{Enu, Limits, Multicopter};
 use super::params::{Encoding, ParamError, Params};
 use super::streams::{data_stream_request, sr0_param_of, stream_group_of, Streams};
-use super::telemetry::Snapshot;
+use super::telemetry::{self, Snapshot};
 use crate::model::GeoOrigin;
 
 /// ArduCopter custom modes.
@@ -222,25 +222,12 @@ impl ArduCopter {
     }
 
     fn text(&mut self, severity: MavSeverity, s: &str) {
-        self.out
-            .push_back(MavMessage::STATUSTEXT(apm::STATUSTEXT_DATA {
-                severity,
-                text: s.into(),
-                id: 0,
-                chunk_seq: 0,
-            }));
+        self.out.push_back(telemetry::statustext(severity, s));
     }
 
     fn ack(&mut self, command: MavCmd, result: MavResult, header: &MavHeader) {
         self.out
-            .push_back(MavMessage::COMMAND_ACK(apm::COMMAND_ACK_DATA {
-                command,
-                result,
-                progress: 0,
-                result_param2: 0,
-                target_system: header.system_id as u8,
-                target_component: header.component_id,
-            }));
+            .push_back(telemetry::command_ack(command, result, header));
     }
 
     fn for_me(&self, target_system: u8) -> bool {

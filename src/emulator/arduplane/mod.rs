@@ -22,7 +22,7 @@ use super::fixedwing::{FixedWing, Limits};
 use super::multicopter::Enu;
 use super::params::{Encoding, ParamError, Params};
 use super::streams::{data_stream_request, sr0_param_of, stream_group_of, Streams, SR0_PARAMS};
-use super::telemetry::Snapshot;
+use super::telemetry::{command_ack, statustext, Snapshot};
 use super::vehicle::{Link, Vehicle};
 use crate::model::{GeoOrigin, Vec2};
 
@@ -303,25 +303,11 @@ impl ArduPlane {
     }
 
     fn text(&mut self, severity: MavSeverity, s: &str) {
-        self.out
-            .push_back(MavMessage::STATUSTEXT(apm::STATUSTEXT_DATA {
-                severity,
-                text: s.into(),
-                id: 0,
-                chunk_seq: 0,
-            }));
+        self.out.push_back(statustext(severity, s));
     }
 
     fn ack(&mut self, command: MavCmd, result: MavResult, header: &MavHeader) {
-        self.out
-            .push_back(MavMessage::COMMAND_ACK(apm::COMMAND_ACK_DATA {
-                command,
-                result,
-                progress: 0,
-                result_param2: 0,
-                target_system: header.system_id as u8,
-                target_component: header.component_id,
-            }));
+        self.out.push_back(command_ack(command, result, header));
     }
 
     fn for_me(&self, target_system: u8) -> bool {

@@ -20,7 +20,7 @@ use super::battery::Battery;
 use super::multicopter::{Enu, Limits, Multicopter};
 use super::params::{Encoding, ParamError, ParamRequest, Params};
 use super::streams::{ids, Streams};
-use super::telemetry::Snapshot;
+use super::telemetry::{self, Snapshot};
 use super::vehicle::{Link, Vehicle, VehicleFault};
 use crate::model::GeoOrigin;
 
@@ -267,29 +267,15 @@ impl Px4 {
     }
 
     fn text(&mut self, severity: MavSeverity, s: &str) {
-        self.out.push_back((
-            Link::All,
-            MavMessage::STATUSTEXT(apm::STATUSTEXT_DATA {
-                severity,
-                text: s.into(),
-                id: 0,
-                chunk_seq: 0,
-            }),
-        ));
+        self.out
+            .push_back((Link::All, telemetry::statustext(severity, s)));
     }
 
     fn ack(&mut self, link: u8, command: MavCmd, result: MavResult, header: &MavHeader) {
         // PX4 answers only on the link the command came in on.
         self.out.push_back((
             Link::Only(link),
-            MavMessage::COMMAND_ACK(apm::COMMAND_ACK_DATA {
-                command,
-                result,
-                progress: 0,
-                result_param2: 0,
-                target_system: header.system_id as u8,
-                target_component: header.component_id,
-            }),
+            telemetry::command_ack(command, result, header),
         ));
     }
 
