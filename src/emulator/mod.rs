@@ -15,6 +15,58 @@
 //! - [`px4`]: the PX4 multicopter personality.
 //! - [`fuzz`]: the fuzz harness: arbitrary bytes into a vehicle, as the shell feeds them.
 
+/// [`Vehicle`] for an ArduPilot personality, from its inherent `handle`,
+/// `step`, `poll_transmit`, `poll_timeout`, `inject` and `set_param`, and
+/// its `sysid` and `dead` fields. ArduPilot has one serial port: every frame
+/// goes to every client.
+macro_rules! ardupilot_vehicle {
+    ($t:ty) => {
+        impl $crate::emulator::vehicle::Vehicle for $t {
+            fn sysid(&self) -> u8 {
+                self.sysid
+            }
+            fn alive(&self) -> bool {
+                !self.dead
+            }
+            fn on_frame(
+                &mut self,
+                _link: u8,
+                header: &mavlink::MavHeader,
+                msg: &mavlink::dialects::ardupilotmega::MavMessage,
+                now: f64,
+            ) {
+                self.handle(header, msg, now);
+            }
+            fn advance(&mut self, now: f64) {
+                self.step(now);
+            }
+            fn next_frame(
+                &mut self,
+            ) -> Option<(
+                $crate::emulator::vehicle::Link,
+                mavlink::dialects::ardupilotmega::MavMessage,
+            )> {
+                self.poll_transmit()
+                    .map(|m| ($crate::emulator::vehicle::Link::All, m))
+            }
+            fn next_wakeup(&self) -> f64 {
+                self.poll_timeout()
+            }
+            fn inject_fault(&mut self, fault: $crate::emulator::vehicle::VehicleFault) {
+                self.inject(fault);
+            }
+            fn set_parameter(
+                &mut self,
+                name: &str,
+                value: f32,
+                now: f64,
+            ) -> Result<usize, $crate::emulator::params::ParamError> {
+                self.set_param(name, value, now)
+            }
+        }
+    };
+}
+
 pub mod arducopter;
 pub mod arduplane;
 pub mod battery;

@@ -65,7 +65,6 @@ enum RtlStage {
 }
 
 pub use super::vehicle::VehicleFault;
-use super::vehicle::{Link, Vehicle};
 
 /// One emulated ArduCopter.
 #[derive(Debug)]
@@ -340,30 +339,4 @@ impl ArduCopter {
     }
 }
 
-impl Vehicle for ArduCopter {
-    fn sysid(&self) -> u8 {
-        self.sysid
-    }
-    fn alive(&self) -> bool {
-        !self.dead
-    }
-    fn on_frame(&mut self, _link: u8, header: &MavHeader, msg: &MavMessage, now: f64) {
-        self.handle(header, msg, now);
-    }
-    fn advance(&mut self, now: f64) {
-        self.step(now);
-    }
-    fn next_frame(&mut self) -> Option<(Link, MavMessage)> {
-        // One serial port: every client sees every frame.
-        self.poll_transmit().map(|m| (Link::All, m))
-    }
-    fn next_wakeup(&self) -> f64 {
-        self.poll_timeout()
-    }
-    fn inject_fault(&mut self, fault: VehicleFault) {
-        self.inject(fault);
-    }
-    fn set_parameter(&mut self, name: &str, value: f32, now: f64) -> Result<usize, ParamError> {
-        self.set_param(name, value, now)
-    }
-}
+ardupilot_vehicle!(ArduCopter);

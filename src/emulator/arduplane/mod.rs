@@ -23,7 +23,6 @@ use super::multicopter::Enu;
 use super::params::{Encoding, ParamError, Params};
 use super::streams::{data_stream_request, sr0_param_of, stream_group_of, Streams, SR0_PARAMS};
 use super::telemetry::{command_ack, statustext, Snapshot};
-use super::vehicle::{Link, Vehicle};
 use crate::model::{GeoOrigin, Vec2};
 
 pub use super::vehicle::VehicleFault;
@@ -415,30 +414,4 @@ impl ArduPlane {
     }
 }
 
-impl Vehicle for ArduPlane {
-    fn sysid(&self) -> u8 {
-        self.sysid
-    }
-    fn alive(&self) -> bool {
-        !self.dead
-    }
-    fn on_frame(&mut self, _link: u8, header: &MavHeader, msg: &MavMessage, now: f64) {
-        self.handle(header, msg, now);
-    }
-    fn advance(&mut self, now: f64) {
-        self.step(now);
-    }
-    fn next_frame(&mut self) -> Option<(Link, MavMessage)> {
-        // One serial port: every client sees every frame.
-        self.poll_transmit().map(|m| (Link::All, m))
-    }
-    fn next_wakeup(&self) -> f64 {
-        self.poll_timeout()
-    }
-    fn inject_fault(&mut self, fault: VehicleFault) {
-        self.inject(fault);
-    }
-    fn set_parameter(&mut self, name: &str, value: f32, now: f64) -> Result<usize, ParamError> {
-        self.set_param(name, value, now)
-    }
-}
+ardupilot_vehicle!(ArduPlane);
