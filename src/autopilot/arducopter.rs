@@ -1,4 +1,6 @@
-//! ArduCopter plans. Everything flies in GUIDED:
+//! ArduCopter plans (and the multicopter checks and watches the PX4 plans
+//! share: `refuse`, `arrive_at`, `on_circle`, `come_down`). Everything flies
+//! in GUIDED:
 //!
 //! - Takeoff: GUIDED (DO_SET_MODE p1 = 1, p2 = 4), arm once armable,
 //!   NAV_TAKEOFF with p7 = metres above home (retried when refused just
@@ -24,11 +26,45 @@ use super::setpoints::Setpoints;
 use super::telemetry::VehicleState;
 
 /// Horizontal arrival tolerance of a multicopter go-to, m.
-pub(super) const ARRIVAL_TOL_M: f64 = 2.0;
+const ARRIVAL_TOL_M: f64 = 2.0;
 
-/// Radius tolerance of a multicopter orbit, m.
-pub(super) fn circle_tolerance(radius_m: f64) -> f64 {
-    (0.1 * radius_m).max(2.0)
+/// Why a multicopter cannot fly `intent` (already as a multicopter flies
+/// it) now, if it cannot: the checks ArduCopter and PX4 plans share.
+pub(super) fn refuse(intent: &Intent, flying: bool) -> Option<&'static str> {
+    match intent {
+        Intent::Takeoff { .. } => None,
+        Intent::Rtl | Intent::Land => (!flying).then_some("already on the ground"),
+        _ => (!flying).then_some("not flying: take off first"),
+    }
+}
+
+/// Wait for a multicopter to reach a point.
+pub(super) fn arrive_at(lat: f64, lon: f64, alt_m: f64) -> Step {
+    Step::Watch(Goal::Point {
+        lat,
+        lon,
+        alt_m,
+        tol_m: ARRIVAL_TOL_M,
+        alt_tol_m: 1.5,
+    })
+}
+
+/// Wait for a multicopter to settle on a circle.
+pub(super) fn on_circle(lat: f64, lon: f64, alt_m: f64, radius_m: f64) -> Step {
+    Step::Watch(Goal::Circle {
+        lat,
+        lon,
+        alt_m,
+        radius_m,
+        tol_m: (0.1 * radius_m).max(2.0),
+        alt_tol_m: 2.0,
+    })
+}
+
+/// Return or land with `command` (it changes the mode), then wait for the
+/// landing and the automatic disarm.
+pub(super) fn come_down(command: Command) -> Vec<Step> {
+    vec![Step::mode_command(command), Step::Watch(Goal::Landed)]
 }
 
 /// DO_CHANGE_SPEED to `speed` m/s ground speed.
@@ -46,7 +82,11 @@ pub(super) fn plan(
     now: f64,
 ) -> Result<Vec<Step>, &'static str> {
     let flying = state.armed && state.in_air();
-    Ok(match intent.as_multicopter() {
+    let intent = intent.as_multicopter();
+    if let Some(why) = refuse(&intent, flying) {
+        return Err(why);
+    }
+    Ok(match intent {
         Intent::Takeoff { alt_m } if flying => {
             let p = state.fresh_position(now).ok_or("no position")?;
             vec![
@@ -69,9 +109,6 @@ pub(super) fn plan(
             },
             Step::Watch(Goal::Altitude { alt_m }),
         ],
-        _ if !flying && !matches!(intent, Intent::Rtl | Intent::Land) => {
-            return Err("not flying: take off first")
-        }
         Intent::GoTo {
             lat,
             lon,
@@ -81,13 +118,7 @@ pub(super) fn plan(
             Step::command(change_speed(speed_mps)),
             Step::Mode(FlightMode::Guided),
             Step::Stream(Setpoints::goto(lat, lon, alt_m)),
-            Step::Watch(Goal::Point {
-                lat,
-                lon,
-                alt_m,
-                tol_m: ARRIVAL_TOL_M,
-                alt_tol_m: 1.5,
-            }),
+            arrive_at(lat, lon, alt_m),
         ],
         Intent::Orbit {
             lat,
@@ -102,27 +133,13 @@ pub(super) fn plan(
             Step::Stream(Setpoints::circle(
                 lat, lon, alt_m, radius_m, speed_mps, clockwise,
             )),
-            Step::Watch(Goal::Circle {
-                lat,
-                lon,
-                alt_m,
-                radius_m,
-                tol_m: circle_tolerance(radius_m),
-                alt_tol_m: 2.0,
-            }),
+            on_circle(lat, lon, alt_m, radius_m),
         ],
         Intent::Loiter { .. } => return Err("a multicopter loiter is an orbit"),
-        Intent::Rtl | Intent::Land if !flying => return Err("already on the ground"),
-        Intent::Rtl => vec![
-            Step::mode_command(Command::long(
-                MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH,
-                [0.0; 7],
-            )),
-            Step::Watch(Goal::Landed),
-        ],
-        Intent::Land => vec![
-            Step::mode_command(Command::long(MavCmd::MAV_CMD_NAV_LAND, [0.0; 7])),
-            Step::Watch(Goal::Landed),
-        ],
+        Intent::Rtl => come_down(Command::long(
+            MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH,
+            [0.0; 7],
+        )),
+        Intent::Land => come_down(Command::long(MavCmd::MAV_CMD_NAV_LAND, [0.0; 7])),
     })
 }

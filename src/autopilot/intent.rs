@@ -73,24 +73,17 @@ impl Intent {
                 && !(lat == 0.0 && lon == 0.0)
         };
         let positive = |x: f64| x.is_finite() && x > 0.0;
-        match *self {
-            Intent::Takeoff { alt_m } if !positive(alt_m) => Err("takeoff altitude must be > 0 m"),
+        // What each intent carries: a place, a radius, a speed.
+        let (place_alt, radius, speed) = match *self {
+            Intent::Takeoff { alt_m } if !positive(alt_m) => {
+                return Err("takeoff altitude must be > 0 m")
+            }
             Intent::GoTo {
                 lat,
                 lon,
                 alt_m,
                 speed_mps,
-            } => {
-                if !place(lat, lon) {
-                    Err("latitude/longitude out of range")
-                } else if !finite_alt(alt_m) {
-                    Err("altitude must be >= 0 m above home")
-                } else if !positive(speed_mps) {
-                    Err("speed must be > 0 m/s")
-                } else {
-                    Ok(())
-                }
-            }
+            } => ((lat, lon, alt_m), None, Some(speed_mps)),
             Intent::Orbit {
                 lat,
                 lon,
@@ -98,37 +91,27 @@ impl Intent {
                 radius_m,
                 speed_mps,
                 ..
-            } => {
-                if !place(lat, lon) {
-                    Err("latitude/longitude out of range")
-                } else if !finite_alt(alt_m) {
-                    Err("altitude must be >= 0 m above home")
-                } else if !positive(radius_m) {
-                    Err("radius must be > 0 m")
-                } else if !positive(speed_mps) {
-                    Err("speed must be > 0 m/s")
-                } else {
-                    Ok(())
-                }
-            }
+            } => ((lat, lon, alt_m), Some(radius_m), Some(speed_mps)),
             Intent::Loiter {
                 lat,
                 lon,
                 alt_m,
                 radius_m,
                 ..
-            } => {
-                if !place(lat, lon) {
-                    Err("latitude/longitude out of range")
-                } else if !finite_alt(alt_m) {
-                    Err("altitude must be >= 0 m above home")
-                } else if !positive(radius_m) {
-                    Err("radius must be > 0 m")
-                } else {
-                    Ok(())
-                }
-            }
-            _ => Ok(()),
+            } => ((lat, lon, alt_m), Some(radius_m), None),
+            Intent::Takeoff { .. } | Intent::Rtl | Intent::Land => return Ok(()),
+        };
+        let (lat, lon, alt_m) = place_alt;
+        if !place(lat, lon) {
+            Err("latitude/longitude out of range")
+        } else if !finite_alt(alt_m) {
+            Err("altitude must be >= 0 m above home")
+        } else if radius.is_some_and(|r| !positive(r)) {
+            Err("radius must be > 0 m")
+        } else if speed.is_some_and(|v| !positive(v)) {
+            Err("speed must be > 0 m/s")
+        } else {
+            Ok(())
         }
     }
 

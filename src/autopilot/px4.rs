@@ -18,7 +18,7 @@
 
 use mavlink::dialects::ardupilotmega::{MavCmd, MavFrame};
 
-use super::arducopter::{circle_tolerance, ARRIVAL_TOL_M};
+use super::arducopter::{arrive_at, come_down, on_circle, refuse};
 use super::commands::Command;
 use super::family::FlightMode;
 use super::intent::Intent;
@@ -63,7 +63,11 @@ pub(super) fn plan(
             amsl(alt_m)?,
         )))
     };
-    Ok(match intent.as_multicopter() {
+    let intent = intent.as_multicopter();
+    if let Some(why) = refuse(&intent, flying) {
+        return Err(why);
+    }
+    Ok(match intent {
         Intent::Takeoff { alt_m } if flying => {
             let p = state.fresh_position(now).ok_or("no position")?;
             vec![
@@ -91,9 +95,6 @@ pub(super) fn plan(
             ]);
             steps
         }
-        _ if !flying && !matches!(intent, Intent::Rtl | Intent::Land) => {
-            return Err("not flying: take off first")
-        }
         Intent::GoTo {
             lat,
             lon,
@@ -101,13 +102,7 @@ pub(super) fn plan(
             speed_mps,
         } => vec![
             reposition(lat, lon, alt_m, speed_mps as f32)?,
-            Step::Watch(Goal::Point {
-                lat,
-                lon,
-                alt_m,
-                tol_m: ARRIVAL_TOL_M,
-                alt_tol_m: 1.5,
-            }),
+            arrive_at(lat, lon, alt_m),
         ],
         Intent::Orbit {
             lat,
@@ -126,31 +121,17 @@ pub(super) fn plan(
                     lon,
                     amsl(alt_m)?,
                 )),
-                Step::Watch(Goal::Circle {
-                    lat,
-                    lon,
-                    alt_m,
-                    radius_m,
-                    tol_m: circle_tolerance(radius_m),
-                    alt_tol_m: 2.0,
-                }),
+                on_circle(lat, lon, alt_m, radius_m),
             ]
         }
         Intent::Loiter { .. } => return Err("a multicopter loiter is an orbit"),
-        Intent::Rtl | Intent::Land if !flying => return Err("already on the ground"),
-        Intent::Rtl => vec![
-            Step::mode_command(Command::long(
-                MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH,
-                [0.0; 7],
-            )),
-            Step::Watch(Goal::Landed),
-        ],
-        Intent::Land => vec![
-            Step::mode_command(Command::long(
-                MavCmd::MAV_CMD_NAV_LAND,
-                [0.0, 0.0, 0.0, NAN, NAN, NAN, NAN],
-            )),
-            Step::Watch(Goal::Landed),
-        ],
+        Intent::Rtl => come_down(Command::long(
+            MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH,
+            [0.0; 7],
+        )),
+        Intent::Land => come_down(Command::long(
+            MavCmd::MAV_CMD_NAV_LAND,
+            [0.0, 0.0, 0.0, NAN, NAN, NAN, NAN],
+        )),
     })
 }
