@@ -132,6 +132,24 @@ impl Streams {
         }
     }
 
+    /// MAV_CMD_SET_MESSAGE_INTERVAL: message `id` every `interval_us`
+    /// microseconds (-1 stops it, 0 asks for the default rate, 1 Hz here)
+    /// from `now`; false when a parameter is not a number (DENIED).
+    pub fn set_message_interval(&mut self, id: f32, interval_us: f32, now: f64) -> bool {
+        if !id.is_finite() || !interval_us.is_finite() {
+            return false;
+        }
+        let interval = if interval_us < 0.0 {
+            None
+        } else if interval_us == 0.0 {
+            Some(1.0)
+        } else {
+            Some(interval_us as f64 / 1e6)
+        };
+        self.set(id as u32, interval, now);
+        true
+    }
+
     /// Interval of `id`, if streamed.
     pub fn interval(&self, id: u32) -> Option<f64> {
         self.active.get(&id).map(|(i, _)| *i)

@@ -12,44 +12,16 @@ import time
 
 from pymavlink import mavutil
 
+from ground_station import GroundStation, fail
+
 PORT = int(sys.argv[1])
 SPEEDUP = float(sys.argv[2])
 RADIUS = 120.0
 
-
-def fail(msg):
-    print(f"FAIL: {msg}", flush=True)
-    sys.exit(1)
-
-
-def sim(seconds):
-    """Wall-clock timeout for `seconds` of simulated time, with slack."""
-    return seconds / SPEEDUP + 5.0
-
-
-m = mavutil.mavlink_connection(f"tcp:127.0.0.1:{PORT}", source_system=255, source_component=190)
-hb = m.wait_heartbeat(timeout=10)
-if hb is None:
-    fail("no heartbeat")
-if hb.autopilot != mavutil.mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA or hb.type != mavutil.mavlink.MAV_TYPE_FIXED_WING:
-    fail(f"heartbeat is not an ArduPlane: {hb}")
+gs = GroundStation(PORT, SPEEDUP, mavutil.mavlink.MAV_TYPE_FIXED_WING, "ArduPlane", 4)
+m, hb = gs.m, gs.heartbeat
+sim, wait, ack = gs.sim, gs.wait, gs.ack
 print(f"heartbeat from system {m.target_system}: type {hb.type}, {m.flightmode}", flush=True)
-
-m.mav.request_data_stream_send(m.target_system, m.target_component, mavutil.mavlink.MAV_DATA_STREAM_ALL, 4, 1)
-
-
-def wait(pred, kinds, seconds, what):
-    deadline = time.time() + sim(seconds)
-    while time.time() < deadline:
-        msg = m.recv_match(type=kinds, blocking=True, timeout=0.5)
-        if msg is not None and pred(msg):
-            return msg
-    fail(f"timed out waiting for {what}")
-
-
-def ack(command, seconds=5):
-    return wait(lambda a: a.command == command, "COMMAND_ACK", seconds, f"COMMAND_ACK of {command}")
-
 
 PREARM = mavutil.mavlink.MAV_SYS_STATUS_PREARM_CHECK
 wait(lambda s: s.onboard_control_sensors_health & PREARM, "SYS_STATUS", 60, "pre-arm checks to pass")

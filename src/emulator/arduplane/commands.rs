@@ -196,19 +196,11 @@ impl ArduPlane {
             }
             MAV_CMD_DO_CHANGE_SPEED => self.change_speed(p),
             MAV_CMD_SET_MESSAGE_INTERVAL => {
-                if !p[0].is_finite() || !p[1].is_finite() {
-                    return MavResult::MAV_RESULT_DENIED;
-                }
-                // -1 stops the stream, 0 asks for the default rate (1 Hz here).
-                let interval = if p[1] < 0.0 {
-                    None
-                } else if p[1] == 0.0 {
-                    Some(1.0)
+                if self.streams.set_message_interval(p[0], p[1], now) {
+                    MavResult::MAV_RESULT_ACCEPTED
                 } else {
-                    Some(p[1] as f64 / 1e6)
-                };
-                self.streams.set(p[0] as u32, interval, now);
-                MavResult::MAV_RESULT_ACCEPTED
+                    MavResult::MAV_RESULT_DENIED
+                }
             }
             MAV_CMD_REQUEST_MESSAGE => {
                 if !p[0].is_finite() || p[0] < 0.0 {

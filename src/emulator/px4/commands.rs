@@ -168,17 +168,9 @@ impl Px4 {
                 MAV_RESULT_ACCEPTED
             }
             MAV_CMD_SET_MESSAGE_INTERVAL => {
-                if !p[0].is_finite() || !p[1].is_finite() {
+                if !self.streams[link as usize].set_message_interval(p[0], p[1], now) {
                     return Some(MAV_RESULT_DENIED);
                 }
-                let interval = if p[1] < 0.0 {
-                    None
-                } else if p[1] == 0.0 {
-                    Some(1.0)
-                } else {
-                    Some(p[1] as f64 / 1e6)
-                };
-                self.streams[link as usize].set(p[0] as u32, interval, now);
                 MAV_RESULT_ACCEPTED
             }
             MAV_CMD_REQUEST_MESSAGE => {

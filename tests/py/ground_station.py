@@ -1,0 +1,44 @@
+"""What the pymavlink flight scripts share: connect to an emulated
+ArduPilot vehicle as a ground station (system 255, component 190), check
+its heartbeat, ask for every stream, and wait for messages and acks in
+simulated time. Any expectation that fails prints FAIL and exits 1."""
+
+import sys
+import time
+
+from pymavlink import mavutil
+
+
+def fail(msg):
+    print(f"FAIL: {msg}", flush=True)
+    sys.exit(1)
+
+
+class GroundStation:
+    def __init__(self, port, speedup, vehicle_type, name, stream_hz):
+        self.speedup = speedup
+        self.m = mavutil.mavlink_connection(f"tcp:127.0.0.1:{port}", source_system=255, source_component=190)
+        hb = self.m.wait_heartbeat(timeout=10)
+        if hb is None:
+            fail("no heartbeat")
+        if hb.autopilot != mavutil.mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA or hb.type != vehicle_type:
+            fail(f"heartbeat is not an {name}: {hb}")
+        self.heartbeat = hb
+        self.m.mav.request_data_stream_send(
+            self.m.target_system, self.m.target_component, mavutil.mavlink.MAV_DATA_STREAM_ALL, stream_hz, 1
+        )
+
+    def sim(self, seconds):
+        """Wall-clock timeout for `seconds` of simulated time, with slack."""
+        return seconds / self.speedup + 5.0
+
+    def wait(self, pred, kinds, seconds, what):
+        deadline = time.time() + self.sim(seconds)
+        while time.time() < deadline:
+            msg = self.m.recv_match(type=kinds, blocking=True, timeout=0.5)
+            if msg is not None and pred(msg):
+                return msg
+        fail(f"timed out waiting for {what}")
+
+    def ack(self, command, seconds=5):
+        return self.wait(lambda a: a.command == command, "COMMAND_ACK", seconds, f"COMMAND_ACK of {command}")
