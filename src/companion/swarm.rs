@@ -31,7 +31,7 @@ pub enum SwarmIn {
     /// Another drone's FW_STATUS: who and in which phase.
     Status {
         /// The sender.
-        from: crate::coalition::protocol::Addr,
+        from: Addr,
         /// Its phase.
         phase: Phase,
         /// Flight time left on its battery, seconds.
@@ -41,7 +41,7 @@ pub enum SwarmIn {
     /// leader's own repeat).
     Roster {
         /// The sender, as the roster made it: its coalition's leader.
-        from: crate::coalition::protocol::Addr,
+        from: Addr,
         /// The roster.
         roster: RosterMsg,
     },

@@ -20,7 +20,7 @@ use crate::coalition::protocol::auction_follower::AuctionFollower;
 use crate::coalition::protocol::auction_leader::AuctionLeader;
 use crate::coalition::protocol::messages::Assign;
 use crate::coalition::protocol::run::fill_value_m;
-use crate::coalition::protocol::{Leader, Machine, Message, Time, Timing, Transmit};
+use crate::coalition::protocol::{Addr, Leader, Machine, Message, Time, Timing, Transmit};
 use crate::model::{GeoOrigin, Vec2};
 
 pub use status::Status;
@@ -337,14 +337,7 @@ impl Drone {
 
     /// A drone's FW_STATUS: `from` is in `phase` with `battery_s` seconds
     /// of flight left.
-    pub fn handle_status(
-        &mut self,
-        from: crate::coalition::protocol::Addr,
-        phase: Phase,
-        battery_s: Option<f64>,
-        now: Time,
-    ) {
-        use crate::coalition::protocol::Addr;
+    pub fn handle_status(&mut self, from: Addr, phase: Phase, battery_s: Option<f64>, now: Time) {
         self.last_now = now;
         match from {
             Addr::Follower(j) => {

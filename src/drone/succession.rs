@@ -26,8 +26,6 @@
 //!   coalition stands down: the mission's leader returns to launch, a
 //!   successor becomes a member again.
 
-use serde::{Deserialize, Serialize};
-
 use super::{Drone, Phase, Role};
 use crate::coalition::protocol::{Addr, Time};
 
@@ -41,7 +39,7 @@ pub const SUCCESSION_STEP_S: f64 = 5.0;
 pub const ROSTER_EVERY_S: f64 = 2.0;
 
 /// One member in a roster.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RosterEntry {
     /// Follower index.
     pub follower: usize,
@@ -52,7 +50,7 @@ pub struct RosterEntry {
 }
 
 /// A leader's roster (FW_ROSTER).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RosterMsg {
     /// The coalition.
     pub coalition: usize,

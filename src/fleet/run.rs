@@ -265,7 +265,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
             Some(frame) = obs_rx.recv() => {
                 let statuses = observer.observe(&frame);
                 // Companion processes are heard on the medium only.
-                if opts.processes.is_some() {
+                if opts.processes.is_some() && !statuses.is_empty() {
                     for (sysid, w) in statuses {
                         if let Some(s) = crate::link::status::from_wire(sysid, &w, c as u16, &inst) {
                             tracker.observe(&inst, clock.now(), sysid, s);
