@@ -7,7 +7,10 @@
 //! 20 simulated seconds, that every leader loiters within 2x its loiter
 //! radius of its coalition centre, and that the listener's system id ->
 //! (role, coalition, sector) is the report's. It prints the figures per
-//! drone (`cargo nextest run --test gcs_listener --no-capture`).
+//! drone (`cargo nextest run --test gcs_listener --no-capture`). Then
+//! tests/py/tlog_separation.py replays the run's tlogs with pymavlink and
+//! checks the report's closest approach between airborne vehicles against
+//! the tracks the tlogs hold.
 //!
 //! Needs the venv that tests/run installs; fails, never skips, without it.
 //! The wall-time limits only stop a hung run.
@@ -152,6 +155,21 @@ fn a_gcs_listener_sees_clockwise_orbits_and_the_reported_coalitions() {
         figures.matches("clockwise +").count(),
         places,
         "one clockwise orbit per place:\n{figures}"
+    );
+
+    // The report's closest approach is what the tlogs replay.
+    let separation = common::run_script(
+        "tlog_separation.py",
+        &[
+            out.join("tlog").display().to_string(),
+            out.join("report.json").display().to_string(),
+        ],
+        Duration::from_secs(120),
+    );
+    println!("{separation}");
+    assert!(
+        separation.contains("\nOK"),
+        "tlog_separation.py said:\n{separation}"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

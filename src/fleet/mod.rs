@@ -10,6 +10,7 @@ pub mod processes;
 pub mod radio;
 pub mod report;
 pub mod run;
+pub mod separation;
 pub mod tlog;
 
 pub use report::RunReport;

@@ -328,6 +328,10 @@ pub struct RunReport {
     /// [`crate::autopilot::flown_loiter_radius`]; the asked radius for
     /// multicopters).
     pub leader_flown_radius_m: f64,
+    /// The closest approach of two airborne vehicles, and the pairs that
+    /// came closer than `fleet.separation_m`, from the vehicles' own
+    /// GLOBAL_POSITION_INT reports.
+    pub separation: crate::model::separation::SeparationReport,
     /// Every drone.
     pub drones: Vec<DroneReport>,
     /// Tracks by system id, local metres (in the GeoJSON, not the JSON).
@@ -386,6 +390,21 @@ impl RunReport {
             self.leader_to_leader,
             self.swarm_rejected
         );
+        let sep = &self.separation;
+        match sep.closest {
+            Some(c) => {
+                s += &format!(
+                    "separation: closest approach {:.1} m (systems {} and {} at {:.1} s); {} pairs closer than {:.0} m\n",
+                    c.distance_m,
+                    c.a,
+                    c.b,
+                    c.t_s,
+                    sep.pairs_closer.len(),
+                    sep.min_m
+                )
+            }
+            None => s += "separation: never two vehicles airborne at once\n",
+        }
         for (lost, back) in &self.restorations {
             match back {
                 Some(b) => s += &format!("coverage lost at {lost:.0} s, restored at {b:.0} s (a replacement took the sector)\n"),

@@ -239,6 +239,8 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
     let mut tlogs = super::tlog::Tlogs::new(opts.out.join("tlog")).map_err(io("create tlog/"))?;
     let mut tracker = Tracker::new(&inst);
     let mut observer = super::observe::SwarmObserver::new(ids);
+    let mut separation =
+        super::separation::SeparationWatch::new(inst.scenario.origin, mission.fleet.separation_m);
     let mut buf = vec![0u8; 4096];
     let last_fault = mission
         .fleet
@@ -283,6 +285,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
             r = mirror.recv(&mut buf) => {
                 let n = r.map_err(io("read the vehicles' mirror"))?;
                 tlogs.write(&buf[..n], clock.now()).map_err(io("write a tlog"))?;
+                separation.feed(&buf[..n], clock.now());
                 if let Some(to) = gcs {
                     let _ = relay.try_send_to(&buf[..n], to);
                 }
@@ -382,6 +385,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
             mission.leaders.loiter_radius_m,
             inst.scenario.origin.alt_m + mission.fleet.leader_alt_m,
         ),
+        separation: separation.report(),
         drones,
         tracks: tracker.tracks.clone(),
     };

@@ -1,7 +1,7 @@
 //! The world the algorithms reason about: geometry, the mission file, the fire
 //! zone (drawn, or a reported GeoJSON perimeter) and its growth, the fleet,
-//! faults to inject, the random scenario drawn from a mission and a seed, and
-//! the standard atmosphere.
+//! faults to inject, the random scenario drawn from a mission and a seed, the
+//! standard atmosphere, and the separation between airborne vehicles.
 
 pub mod atmosphere;
 pub mod fault;
@@ -12,6 +12,7 @@ pub mod growth;
 pub mod mission;
 pub mod perimeter;
 pub mod scenario;
+pub mod separation;
 
 pub use fire::FireZone;
 pub use fleet::{Follower, Identity};

@@ -99,6 +99,10 @@ pub struct FleetSection {
     /// minutes for its GPS and EKF.
     #[serde(default = "default_takeoff_deadline")]
     pub takeoff_deadline_s: f64,
+    /// Minimum 3-D distance between two airborne vehicles, metres: the
+    /// report counts the pairs that came closer. Default 15.
+    #[serde(default = "default_separation")]
+    pub separation_m: f64,
 }
 
 impl Default for FleetSection {
@@ -116,10 +120,14 @@ impl Default for FleetSection {
             endpoints: Default::default(),
             faults: Vec::new(),
             takeoff_deadline_s: default_takeoff_deadline(),
+            separation_m: default_separation(),
         }
     }
 }
 
+fn default_separation() -> f64 {
+    15.0
+}
 fn default_leader_autopilot() -> Autopilot {
     Autopilot::Arduplane
 }
@@ -168,6 +176,7 @@ impl FleetSection {
             ("fleet.leader_alt_m", self.leader_alt_m),
             ("fleet.speedup", self.speedup),
             ("fleet.takeoff_deadline_s", self.takeoff_deadline_s),
+            ("fleet.separation_m", self.separation_m),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err((name.into(), format!("must be > 0, got {v}")));
