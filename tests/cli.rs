@@ -300,6 +300,48 @@ fn a_bad_mission_exits_2_naming_file_line_and_field() {
 }
 
 #[test]
+fn more_sectors_than_altitude_bands_exits_2_naming_the_separation() {
+    let dir = scratch("bands");
+    std::fs::create_dir_all(&dir).unwrap();
+    // Six sectors need six follower bands 15 m apart between 40 m and
+    // 105 m: there is room for five.
+    let text = std::fs::read_to_string(mission("paper_fig4.toml"))
+        .unwrap()
+        .replace("sectors = 2", "sectors = 6");
+    let bad = dir.join("bands.toml");
+    std::fs::write(&bad, &text).unwrap();
+    let o = firewatch()
+        .arg("plan")
+        .arg(&bad)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("bands.toml:23:")
+            && err.contains("coalitions.sectors")
+            && err.contains("fleet.separation_m")
+            && err.contains("6 sectors per coalition need 6 follower altitude bands")
+            && err.contains("room for 5"),
+        "{err}"
+    );
+    // Closer bands make room (the mission then lacks followers for its 18
+    // places: another error).
+    std::fs::write(&bad, format!("{text}\n[fleet]\nseparation_m = 12\n")).unwrap();
+    let o = firewatch()
+        .arg("plan")
+        .arg(&bad)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("separation_m"), "{err}");
+}
+
+#[test]
 fn a_missing_mission_exits_2() {
     let o = firewatch()
         .args(["montecarlo", "no/such/mission.toml"])

@@ -125,7 +125,6 @@ pub(super) fn run(a: CompanionArgs) -> Result<(), CliError> {
     let key = Key::load(&a.key).map_err(|e| CliError::Usage(format!("--key: {e}")))?;
     let scenario = Scenario::generate(&mission, mission.mission.seed);
     let instance = Instance::build(&mission, scenario);
-    let f = &mission.fleet;
     let cfg = CompanionConfig {
         autopilot: a.autopilot.clone(),
         swarm: a.swarm.clone(),
@@ -133,11 +132,8 @@ pub(super) fn run(a: CompanionArgs) -> Result<(), CliError> {
         instance: std::sync::Arc::new(instance),
         timing: Timing::from_section(&mission.protocol),
         flight: Flight {
-            follower_alt_m: f.follower_alt_m,
-            orbit_speed_mps: f.orbit_speed_mps,
-            leader_alt_m: f.leader_alt_m,
-            leader_loiter_radius_m: mission.leaders.loiter_radius_m,
             takeoff_deadline_s,
+            ..Flight::from_mission(&mission)
         },
         key,
         ids: SwarmIds::new(c as u16),

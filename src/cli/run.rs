@@ -52,13 +52,7 @@ pub(super) fn run_cmd(a: RunArgs) -> Result<(), CliError> {
         gcs: a.gcs.clone(),
         out: a.out.clone(),
         wall_limit_s: a.wall_limit,
-        flight: Flight {
-            follower_alt_m: f.follower_alt_m,
-            orbit_speed_mps: f.orbit_speed_mps,
-            leader_alt_m: f.leader_alt_m,
-            leader_loiter_radius_m: mission.leaders.loiter_radius_m,
-            takeoff_deadline_s: f.takeoff_deadline_s,
-        },
+        flight: Flight::from_mission(&mission),
         processes: match a.processes {
             true => Some(crate::fleet::processes::Processes {
                 exe: std::env::current_exe().context("cannot find the firewatch executable")?,

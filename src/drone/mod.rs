@@ -8,6 +8,7 @@
 //! adapter ([`crate::autopilot`]). Leaders replace failed members
 //! ([`replace`]); members succeed a failed leader ([`succession`]).
 
+pub mod layers;
 pub mod replace;
 pub mod status;
 pub mod succession;
@@ -75,6 +76,23 @@ pub struct Flight {
     /// Seconds a takeoff from the ground waits for the vehicle (armable,
     /// arming and takeoff accepted) before the drone reports FAILED.
     pub takeoff_deadline_s: f64,
+    /// Height between follower altitude bands, metres ([`layers`]).
+    pub separation_m: f64,
+}
+
+impl Flight {
+    /// As the mission's `[fleet]` and `[leaders]` say.
+    pub fn from_mission(mission: &crate::model::Mission) -> Flight {
+        let f = &mission.fleet;
+        Flight {
+            follower_alt_m: f.follower_alt_m,
+            orbit_speed_mps: f.orbit_speed_mps,
+            leader_alt_m: f.leader_alt_m,
+            leader_loiter_radius_m: mission.leaders.loiter_radius_m,
+            takeoff_deadline_s: f.takeoff_deadline_s,
+            separation_m: f.separation_m,
+        }
+    }
 }
 
 enum Machinery {
@@ -428,12 +446,19 @@ impl Drone {
                         }
                         self.phase = Phase::Transit;
                         self.intents.push(Intent::Takeoff {
-                            alt_m: self.flight.follower_alt_m,
+                            alt_m: self.station_alt_m(&a),
                         });
                     }
                 }
             }
         }
+    }
+
+    /// A follower's band for its station ([`layers`]).
+    fn station_alt_m(&self, a: &Assign) -> f64 {
+        let c = a.leader as usize;
+        let sectors = self.coalitions.get(c).map_or(1, |co| co.sectors.len());
+        layers::follower_alt_m(&self.flight, c, a.sector as usize, sectors)
     }
 
     fn station_intent(&self) -> Option<Intent> {
@@ -455,7 +480,7 @@ impl Drone {
                 Some(Intent::Orbit {
                     lat,
                     lon,
-                    alt_m: self.flight.follower_alt_m,
+                    alt_m: self.station_alt_m(&a),
                     radius_m: if a.orbit_radius_m > 0.0 {
                         a.orbit_radius_m as f64
                     } else {
@@ -511,7 +536,7 @@ impl Drone {
                         Some(Intent::GoTo {
                             lat,
                             lon,
-                            alt_m: self.flight.follower_alt_m,
+                            alt_m: self.station_alt_m(&a),
                             speed_mps: self.transit_speed.unwrap_or(self.flight.orbit_speed_mps),
                         })
                     }
@@ -573,6 +598,7 @@ mod tests {
             leader_alt_m: 120.0,
             leader_loiter_radius_m: 80.0,
             takeoff_deadline_s: 60.0,
+            separation_m: 15.0,
         };
         let timing = Timing::from_section(&mission.protocol);
         let mut d = Drone::new(Role::Leader(0), &instance, timing, flight, Time(0));

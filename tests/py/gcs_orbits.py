@@ -11,7 +11,11 @@ listener's data alone (the report only for the comparison):
   circle around its sector point (FW_STATUS sector_lat/lon): mean distance
   within 20 % of FW_STATUS orbit_radius, clockwise (the bearing from the
   sector point, unwrapped, increases), at constant ground speed (relative
-  standard deviation below 15 %);
+  standard deviation below 15 %), at the altitude of its band (mean
+  relative altitude within ALT_TOL_M of fleet.follower_alt_m +
+  ((c * S + s) mod B) * fleet.separation_m, the rule of
+  src/drone/layers.rs), and no two followers of a coalition orbit in one
+  band;
 - every leader flies, over the last WINDOW_S seconds of its loiter, about
   its coalition centre (FW_STATUS sector_lat/lon of a leader) at a mean
   distance within 20 % of the radius its autopilot flies for the mission's
@@ -38,6 +42,16 @@ LEADER_FACTOR = 2.0
 # position, a quantisation step); the sweep as a whole must be clockwise.
 BACKSTEP_MAX = 0.05
 EARTH_M = 6_371_000.0
+ALT_TOL_M = 2.0
+
+
+def band_alt(fleet, sectors, coalition, sector):
+    """The altitude of a follower's band (src/drone/layers.rs)."""
+    low = float(fleet.get("follower_alt_m", 40.0))
+    high = float(fleet.get("leader_alt_m", 120.0))
+    sep = float(fleet.get("separation_m", 15.0))
+    bands = max(1, int((high - sep - low) // sep) + 1)
+    return low + ((coalition * sectors + sector) % bands) * sep
 
 
 def local(lat0, lon0, lat, lon):
@@ -82,6 +96,9 @@ def main():
         f"{mon['rejected']} rejected, listened {mon['listened_s']:.1f} s"
     )
 
+    fleet = mission.get("fleet", {})
+    sectors = int(mission["coalitions"]["sectors"])
+    bands_seen = {}
     orbiting = 0
     for sysid in sorted(systems):
         s = systems[sysid]
@@ -118,13 +135,19 @@ def main():
         v = statistics.fmean(speeds)
         rsd = statistics.pstdev(speeds) / v if v > 0 else math.inf
         r = statistics.fmean(dist)
+        alt = statistics.fmean(p[3] for p in pts)
+        want_alt = band_alt(fleet, sectors, st["coalition"], st["sector"])
+        bands_seen.setdefault(st["coalition"], []).append(round(alt))
         direction = "clockwise" if sweep > 0 else "counter-clockwise"
         print(
             f"{tag}: radius {r:.1f} m (orbit {r0:.0f} m, {100 * (r / r0 - 1):+.1f} %, "
             f"min {min(dist):.1f} max {max(dist):.1f}), {direction} {sweep:+.0f} deg "
             f"in {dt:.1f} s ({sweep / dt:+.1f} deg/s, {100 * back:.0f} % back-steps), "
-            f"speed {v:.2f} m/s (rsd {100 * rsd:.1f} %), {len(pts)} points of {span:.1f} s orbiting"
+            f"speed {v:.2f} m/s (rsd {100 * rsd:.1f} %), alt {alt:.1f} m (band {want_alt:.0f} m), "
+            f"{len(pts)} points of {span:.1f} s orbiting"
         )
+        if abs(alt - want_alt) > ALT_TOL_M:
+            failures.append(f"{tag}: orbits at {alt:.1f} m, its band is {want_alt:.0f} m")
         if not (r0 > 0 and abs(r / r0 - 1) <= RADIUS_TOL):
             failures.append(f"{tag}: mean radius {r:.1f} m against orbit {r0} m")
         if not (sweep > 0 and back <= BACKSTEP_MAX):
@@ -133,6 +156,9 @@ def main():
             failures.append(f"{tag}: ground speed rsd {100 * rsd:.1f} %")
     if orbiting == 0:
         failures.append("no follower ended ORBITING")
+    for c, alts in sorted(bands_seen.items()):
+        if len(set(alts)) != len(alts):
+            failures.append(f"coalition {c}: two followers orbit in one band: {sorted(alts)} m")
 
     for sysid in sorted(systems):
         st = systems[sysid]["status"]

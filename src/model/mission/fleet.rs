@@ -125,6 +125,17 @@ impl Default for FleetSection {
     }
 }
 
+/// Follower altitude bands `separation_m` apart from `follower_alt_m` up to
+/// `leader_alt_m - separation_m` (the rule is in `crate::drone::layers`);
+/// 0 when the followers' altitude leaves no room below the leaders.
+pub fn follower_bands(follower_alt_m: f64, leader_alt_m: f64, separation_m: f64) -> usize {
+    let room = leader_alt_m - separation_m - follower_alt_m;
+    if !(room >= 0.0 && separation_m > 0.0 && room.is_finite()) {
+        return 0;
+    }
+    (room / separation_m).floor() as usize + 1
+}
+
 fn default_separation() -> f64 {
     15.0
 }
@@ -238,6 +249,16 @@ impl FleetSection {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn five_follower_bands_below_the_leaders_by_default() {
+        let f = FleetSection::default();
+        assert_eq!(
+            follower_bands(f.follower_alt_m, f.leader_alt_m, f.separation_m),
+            5
+        );
+        assert_eq!(follower_bands(110.0, 120.0, 15.0), 0);
+    }
 
     #[test]
     fn the_takeoff_deadline_defaults_to_three_minutes_and_must_be_positive() {

@@ -17,7 +17,10 @@ mod source;
 mod validate;
 
 pub use field::Field;
-pub use fleet::{ArdupilotLink, Autopilot, EmulatorBoot, FleetSection, DEFAULT_TAKEOFF_DEADLINE_S};
+pub use fleet::{
+    follower_bands, ArdupilotLink, Autopilot, EmulatorBoot, FleetSection,
+    DEFAULT_TAKEOFF_DEADLINE_S,
+};
 
 use source::{field_at, line_col, locate};
 

@@ -250,7 +250,25 @@ impl Mission {
             }
         }
         self.fleet
-            .validate(self.coalitions.count + self.followers.count)
+            .validate(self.coalitions.count + self.followers.count)?;
+        let f = &self.fleet;
+        let bands = super::follower_bands(f.follower_alt_m, f.leader_alt_m, f.separation_m);
+        if bands < self.coalitions.sectors {
+            return bad(
+                "coalitions.sectors",
+                format!(
+                    "{} sectors per coalition need {} follower altitude bands {} m apart between \
+                     fleet.follower_alt_m = {} and fleet.leader_alt_m - separation_m = {}; there is room for {bands}: \
+                     lower fleet.follower_alt_m or fleet.separation_m, or raise fleet.leader_alt_m",
+                    self.coalitions.sectors,
+                    self.coalitions.sectors,
+                    f.separation_m,
+                    f.follower_alt_m,
+                    f.leader_alt_m - f.separation_m
+                ),
+            );
+        }
+        Ok(())
     }
 }
 
