@@ -5,7 +5,9 @@
 
 PLAN.json is what `firewatch plan MISSION.toml --method centralized --out DIR`
 writes (DIR/plan.json): the scenario's follower pads, drawn from the
-mission's seed. The numbering is the mission's, as `firewatch run` and
+mission's seed. A mission with a roster ([[fleet.drones]]) puts every drone
+at its entry's home instead (entries with an endpoint and no home are real
+vehicles, not launched). The numbering is the mission's, as `firewatch run` and
 `firewatch emulate --mission` use it: instance i has system id i + 1; the C
 leaders come first (leader k on the field's origin pad, 60 m apart going
 east), then the followers (follower j is instance C + j, on its pad).
@@ -59,9 +61,28 @@ def to_local(lat0, lon0, lat, lon):
     return east, north
 
 
+def roster_layout(mission, lat0, lon0, alt0):
+    """The roster's drones ([[fleet.drones]]) at their homes: leaders
+    first, then followers, each in file order (the numbering the mission's
+    validation asks for: system id = instance + 1)."""
+    drones = mission["fleet"]["drones"]
+    out = []
+    for role in ("leader", "follower"):
+        for index, d in enumerate(x for x in drones if x["role"] == role):
+            home = d.get("home")
+            if home is None:  # a real autopilot (endpoint): not launched here
+                continue
+            i = int(d["sysid"]) - 1
+            east, north = to_local(lat0, lon0, home["lat"], home["lon"])
+            out.append((i, i + 1, role, index, home["lat"], home["lon"], alt0, east, north))
+    return out
+
+
 def layout(mission, plan):
     origin = mission["field"]["origin"]
     lat0, lon0, alt0 = origin["lat"], origin["lon"], origin.get("alt_m", 0.0)
+    if mission.get("fleet", {}).get("drones"):
+        return roster_layout(mission, lat0, lon0, alt0)
     leaders = int(mission["coalitions"]["count"])
     rows = []
     for k in range(leaders):

@@ -41,8 +41,13 @@ pub struct CompanionArgs {
     swarm: String,
     /// This drone's instance number in the mission, as SITL's `-I`: the C
     /// leaders are 0..C, follower j is C + j; system id instance + 1.
+    #[arg(long, required_unless_present = "sysid", conflicts_with = "sysid")]
+    instance: Option<usize>,
+    /// This drone's system id (its autopilot's SYSID_THISMAV / MAV_SYS_ID):
+    /// its entry in the mission's roster ([[fleet.drones]]) gives its role;
+    /// without a roster, instance sysid - 1.
     #[arg(long)]
-    instance: usize,
+    sysid: Option<u8>,
     /// A check: the role the instance must have in the mission (the
     /// instance alone decides it).
     #[arg(long, value_enum)]
@@ -79,6 +84,23 @@ fn role_of(instance: usize, c: usize, n: usize) -> Result<Role, String> {
     }
 }
 
+/// The instance of system id `id`: its roster entry's, or `id - 1`.
+fn instance_of_sysid(mission: &Mission, id: u8, path: &std::path::Path) -> Result<usize, String> {
+    if id == 0 {
+        return Err("--sysid 0: system ids are 1..=255".into());
+    }
+    let roster = &mission.fleet.drones;
+    if !roster.is_empty() && !roster.iter().any(|d| d.sysid == id) {
+        let ids: Vec<String> = roster.iter().map(|d| d.sysid.to_string()).collect();
+        return Err(format!(
+            "--sysid {id}: no drone of the roster in {} has it (system ids {})",
+            path.display(),
+            ids.join(", ")
+        ));
+    }
+    Ok(usize::from(id) - 1)
+}
+
 fn role_name(r: RoleArg) -> &'static str {
     match r {
         RoleArg::Leader => "leader",
@@ -90,7 +112,12 @@ pub(super) fn run(a: CompanionArgs) -> Result<(), CliError> {
     let mission = Mission::load(&a.mission)?;
     let c = mission.coalitions.count;
     let n = mission.followers.count;
-    let role = role_of(a.instance, c, n).map_err(CliError::Usage)?;
+    let instance = match (a.instance, a.sysid) {
+        (Some(i), _) => i,
+        (None, Some(id)) => instance_of_sysid(&mission, id, &a.mission).map_err(CliError::Usage)?,
+        (None, None) => return Err(CliError::Usage("--instance or --sysid is needed".into())),
+    };
+    let role = role_of(instance, c, n).map_err(CliError::Usage)?;
     if let Some(asked) = a.role {
         let is = match role {
             Role::Leader(_) => RoleArg::Leader,
@@ -99,9 +126,9 @@ pub(super) fn run(a: CompanionArgs) -> Result<(), CliError> {
         if asked != is {
             return Err(CliError::Usage(format!(
                 "--instance {} --role {}: instance {} is a {} in {} (leaders are instances 0..{c}, followers {c}..{})",
-                a.instance,
+                instance,
                 role_name(asked),
-                a.instance,
+                instance,
                 role_name(is),
                 a.mission.display(),
                 c + n

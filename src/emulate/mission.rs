@@ -2,7 +2,9 @@
 //! Instance order is the mission's: the C leaders first (instance k leads
 //! coalition k, on the field's origin pad, 60 m apart going east), then the
 //! followers on the stand-by pads the scenario draws from the mission's
-//! seed, each with its own flight time. Autopilots per role and the faults
+//! seed, each with its own flight time. With a roster (`[[fleet.drones]]`,
+//! leaders first then followers, in the validated numbering) every vehicle
+//! stands at its entry's home with its entry's autopilot and endurance. Autopilots per role and the faults
 //! come from the mission's `[fleet]` section; drones given a real endpoint
 //! there (`fleet.endpoints`) are not emulated.
 
@@ -34,12 +36,26 @@ pub fn vehicles(mission: &Mission, scenario: &Scenario) -> Vec<VehicleSpec> {
         }
     };
     let fleet = &mission.fleet;
+    let real = fleet.real_endpoints();
     let c = mission.coalitions.count;
+    // With a roster, each drone's autopilot and home are its entry's.
+    let entry = |i: usize| fleet.roster_entry(i);
+    let profile = |i: usize, default: Autopilot| {
+        profile_of(entry(i).and_then(|d| d.autopilot).unwrap_or(default))
+    };
+    let home = |i: usize, pad: Vec2| match entry(i).and_then(|d| d.home) {
+        Some(h) => GeoOrigin {
+            lat: h.lat,
+            lon: h.lon,
+            alt_m: origin.alt_m,
+        },
+        None => at(pad),
+    };
     let leaders = (0..c).map(|k| VehicleSpec {
         instance: k,
-        profile: profile_of(fleet.leader_autopilot),
-        home: at(Vec2::new(LEADER_SPACING_M * k as f64, 0.0)),
-        flight_time_s: fleet.leader_flight_time_s,
+        profile: profile(k, fleet.leader_autopilot),
+        home: home(k, Vec2::new(LEADER_SPACING_M * k as f64, 0.0)),
+        flight_time_s: entry(k).map_or(fleet.leader_flight_time_s, |d| d.endurance_s),
     });
     let followers = scenario
         .followers
@@ -47,12 +63,12 @@ pub fn vehicles(mission: &Mission, scenario: &Scenario) -> Vec<VehicleSpec> {
         .enumerate()
         .map(|(j, f)| VehicleSpec {
             instance: c + j,
-            profile: profile_of(fleet.follower_autopilot),
-            home: at(f.pos),
+            profile: profile(c + j, fleet.follower_autopilot),
+            home: home(c + j, f.pos),
             flight_time_s: f.flight_time_s,
         });
     leaders
         .chain(followers)
-        .filter(|v| !fleet.endpoints.contains_key(&v.instance.to_string()))
+        .filter(|v| !real.contains_key(&v.instance))
         .collect()
 }

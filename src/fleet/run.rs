@@ -190,11 +190,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
         .zip(&fleet.endpoints)
         .map(|(v, e)| (v.instance, e.clone()))
         .collect();
-    for (k, e) in &mission.fleet.endpoints {
-        if let Ok(i) = k.parse::<usize>() {
-            endpoints.insert(i, e.clone());
-        }
-    }
+    endpoints.extend(mission.fleet.real_endpoints());
     for (&i, endpoint) in &endpoints {
         let role = if i < c {
             Role::Leader(i)

@@ -1,5 +1,8 @@
 //! One random scenario drawn from a mission and a seed: the fire zone and the
 //! followers on their stand-by pads. Same mission and seed, same scenario.
+//! With a roster (`[[fleet.drones]]`) the followers are the roster's, where
+//! their homes are; a follower with an endpoint and no home starts at the
+//! field's origin until its autopilot reports where it is.
 
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
@@ -43,6 +46,17 @@ impl Scenario {
             ),
         };
         let fl = &mission.followers;
+        if !mission.fleet.drones.is_empty() {
+            let followers = roster_followers(mission);
+            return Scenario {
+                seed,
+                field_m: field,
+                origin: mission.area.origin,
+                mission_time_s: mission.mission.mission_time_s,
+                fire,
+                followers,
+            };
+        }
         let followers = (0..fl.count)
             .map(|id| {
                 // Values travel as f32 in the swarm messages: draw them at that
@@ -94,6 +108,43 @@ impl Scenario {
             followers,
         }
     }
+}
+
+/// The followers of the mission's roster, where their homes are, with
+/// their own speed, endurance, properties and resources (a resource the
+/// entry leaves out is 0).
+fn roster_followers(mission: &Mission) -> Vec<Follower> {
+    let origin = mission.area.origin;
+    let fl = &mission.followers;
+    mission
+        .fleet
+        .roster_followers()
+        .enumerate()
+        .map(|(id, d)| {
+            let pos = d
+                .home
+                .map(|h| origin.to_local(h.lat, h.lon))
+                .unwrap_or_else(|| Vec2::new(0.0, 0.0));
+            Follower {
+                id,
+                pos: Vec2::new(q(pos.x), q(pos.y)),
+                speed_mps: q(d.speed_mps.unwrap_or(0.0)),
+                flight_time_s: q(d.endurance_s),
+                identity: Identity {
+                    properties: fl
+                        .properties
+                        .iter()
+                        .map(|p| q(d.properties.get(&p.name).copied().unwrap_or(0.0)))
+                        .collect(),
+                    resources: fl
+                        .resources
+                        .iter()
+                        .map(|r| q(d.resources.get(&r.name).copied().unwrap_or(0.0)))
+                        .collect(),
+                },
+            }
+        })
+        .collect()
 }
 
 /// Round to the nearest f32, the precision of the swarm messages.

@@ -103,6 +103,10 @@ pub struct FleetSection {
     /// report counts the pairs that came closer. Default 15.
     #[serde(default = "default_separation")]
     pub separation_m: f64,
+    /// The fleet as it is, one entry per drone (`[[fleet.drones]]`); empty:
+    /// pads and identities drawn from the seed.
+    #[serde(default)]
+    pub drones: Vec<super::roster::RosterDrone>,
 }
 
 impl Default for FleetSection {
@@ -121,9 +125,20 @@ impl Default for FleetSection {
             faults: Vec::new(),
             takeoff_deadline_s: default_takeoff_deadline(),
             separation_m: default_separation(),
+            drones: Vec::new(),
         }
     }
 }
+
+/// The address schemes a companion's autopilot endpoint may use.
+pub const ENDPOINT_PREFIXES: [&str; 6] = [
+    "tcpout:",
+    "tcpin:",
+    "udpin:",
+    "udpout:",
+    "udpbcast:",
+    "serial:",
+];
 
 /// Follower altitude bands `separation_m` apart from `follower_alt_m` up to
 /// `leader_alt_m - separation_m` (the rule is in `crate::drone::layers`);
@@ -165,6 +180,33 @@ fn default_takeoff_deadline() -> f64 {
 }
 
 impl FleetSection {
+    /// The roster's entry of instance `i` (system id i + 1), if any.
+    pub fn roster_entry(&self, i: usize) -> Option<&super::roster::RosterDrone> {
+        self.drones.iter().find(|d| usize::from(d.sysid) == i + 1)
+    }
+
+    /// The roster's followers, in follower order.
+    pub fn roster_followers(&self) -> impl Iterator<Item = &super::roster::RosterDrone> {
+        self.drones
+            .iter()
+            .filter(|d| d.role == super::roster::RosterRole::Follower)
+    }
+    /// Drones flown by real autopilots, by instance (system id - 1): the
+    /// `endpoints` table and the roster's `endpoint`s.
+    pub fn real_endpoints(&self) -> std::collections::BTreeMap<usize, String> {
+        let mut m: std::collections::BTreeMap<usize, String> = self
+            .endpoints
+            .iter()
+            .filter_map(|(k, e)| Some((k.parse::<usize>().ok()?, e.clone())))
+            .collect();
+        for d in &self.drones {
+            if let Some(e) = &d.endpoint {
+                m.insert(usize::from(d.sysid).saturating_sub(1), e.clone());
+            }
+        }
+        m
+    }
+
     /// Check the section for a fleet of `drones`; on failure the field and
     /// what is wrong.
     pub(super) fn validate(&self, drones: usize) -> Result<(), (String, String)> {
@@ -205,17 +247,7 @@ impl FleetSection {
                     ))
                 }
             }
-            if ![
-                "tcpout:",
-                "tcpin:",
-                "udpin:",
-                "udpout:",
-                "udpbcast:",
-                "serial:",
-            ]
-            .iter()
-            .any(|p| e.starts_with(p))
-            {
+            if !ENDPOINT_PREFIXES.iter().any(|p| e.starts_with(p)) {
                 return Err((
                     "fleet.endpoints".into(),
                     format!("\"{k}\" = \"{e}\": expected a mavlink address such as tcpout:HOST:PORT, udpin:HOST:PORT or serial:PATH:BAUD"),

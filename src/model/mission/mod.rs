@@ -13,6 +13,7 @@ use super::geometry::GeoOrigin;
 
 mod field;
 mod fleet;
+mod roster;
 mod source;
 mod validate;
 
@@ -21,6 +22,7 @@ pub use fleet::{
     follower_bands, ArdupilotLink, Autopilot, EmulatorBoot, FleetSection,
     DEFAULT_TAKEOFF_DEADLINE_S,
 };
+pub use roster::{Home, RosterDrone, RosterRole};
 
 use source::{field_at, line_col, locate};
 

@@ -10,8 +10,16 @@ pub(super) fn line_col(text: &str, offset: usize) -> (usize, usize) {
 }
 
 /// Line and column of a dotted field (`table.key`) in the source; the table's
-/// header line (or 0) when the key is absent.
+/// header line (or 0) when the key is absent. `table[n].key` is the key in
+/// the n-th (from 0) `[[table]]` entry of an array of tables.
 pub(super) fn locate(text: &str, field: &str) -> (usize, usize) {
+    if let Some((array, rest)) = field.split_once('[') {
+        if let Some((n, key)) = rest.split_once(']') {
+            if let Ok(n) = n.parse::<usize>() {
+                return locate_entry(text, array, n, key.trim_start_matches('.'));
+            }
+        }
+    }
     let (table, key) = field.rsplit_once('.').unwrap_or(("", field));
     let mut current = String::new();
     let mut table_line = (0, 0);
@@ -31,6 +39,34 @@ pub(super) fn locate(text: &str, field: &str) -> (usize, usize) {
         }
     }
     table_line
+}
+
+fn locate_entry(text: &str, array: &str, n: usize, key: &str) -> (usize, usize) {
+    let mut seen = 0;
+    let mut entry = None;
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.trim_start();
+        let indent = raw.len() - line.len();
+        if let Some(h) = line.strip_prefix("[[") {
+            if entry.is_some() {
+                break;
+            }
+            if header(h) == array {
+                if seen == n {
+                    entry = Some((i + 1, indent + 1));
+                }
+                seen += 1;
+            }
+            continue;
+        }
+        if line.starts_with('[') && entry.is_some() {
+            break;
+        }
+        if entry.is_some() && !key.is_empty() && key_of(line) == Some(key) {
+            return (i + 1, indent + 1);
+        }
+    }
+    entry.unwrap_or((0, 0))
 }
 
 /// The dotted field whose key is on `line` (1-based), if any.

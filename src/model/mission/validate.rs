@@ -251,6 +251,7 @@ impl Mission {
         }
         self.fleet
             .validate(self.coalitions.count + self.followers.count)?;
+        super::roster::validate(&self.fleet.drones, self.coalitions.count, &self.followers)?;
         let f = &self.fleet;
         let bands = super::follower_bands(f.follower_alt_m, f.leader_alt_m, f.separation_m);
         if bands < self.coalitions.sectors {
