@@ -34,8 +34,12 @@
 //!   ArduCopter, ArduPlane and PX4, telemetry to a vehicle state, pure.
 //! - [`drone`]: a drone's onboard logic, pure: its negotiation machine, the
 //!   intents that follow from it, member replacement, leader succession.
-//! - [`companion`]: the onboard program's tokio driver: autopilot link and
-//!   signed swarm link.
+//! - [`onboard`]: a drone's companion as a sans-IO machine: adapter, drone,
+//!   status timer and the swarm endpoint (sign, verify, deframe, decode),
+//!   frames in and out with `now` a parameter, so a simulation can step it
+//!   with emulated vehicles in virtual time.
+//! - [`companion`]: its tokio driver, the onboard program: the autopilot
+//!   link, the swarm socket and the clock.
 //! - [`fleet`]: `firewatch run`: emulated fleet, radio medium and companions
 //!   on loopback, the coverage tracker, tlogs and the report.
 //! - [`emulate`]: its IO shell: tokio tasks serving each vehicle on the ports
@@ -58,5 +62,6 @@ pub mod emulator;
 pub mod fleet;
 pub mod link;
 pub mod model;
+pub mod onboard;
 pub mod report;
 pub mod shutdown;

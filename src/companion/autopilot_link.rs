@@ -1,6 +1,7 @@
 //! The companion's link to its autopilot: one mavlink connection (any
-//! address the mavlink crate accepts), opened again whenever it fails, with
-//! frames going out as component 191 of the drone's system. The adapter
+//! address the mavlink crate accepts), opened again whenever it fails,
+//! carrying the frames the machine numbered (component 191 of the drone's
+//! system). The adapter
 //! decides what a silent autopilot means; this only keeps the pipe open.
 
 use std::sync::Arc;
@@ -10,8 +11,6 @@ use mavlink::dialects::ardupilotmega::MavMessage;
 use mavlink::{AsyncMavConnection, MavHeader, MavlinkVersion};
 use tokio::sync::{mpsc, watch};
 
-use crate::link::swarm::COMPANION_COMPONENT;
-
 /// Pause before opening a failed connection again.
 const RECONNECT: Duration = Duration::from_millis(500);
 
@@ -19,7 +18,6 @@ const RECONNECT: Duration = Duration::from_millis(500);
 pub struct AutopilotLink {
     to_vehicle: mpsc::Sender<(MavHeader, MavMessage)>,
     from_vehicle: mpsc::Receiver<(MavHeader, MavMessage)>,
-    seq: u8,
 }
 
 impl AutopilotLink {
@@ -31,19 +29,13 @@ impl AutopilotLink {
         AutopilotLink {
             to_vehicle: to_tx,
             from_vehicle: from_rx,
-            seq: 0,
         }
     }
 
-    /// Queue `msg` as component 191 of system `sysid`; lost if the link is
-    /// down (the adapter retries what matters).
-    pub fn send(&mut self, sysid: u8, msg: MavMessage) {
-        let header = MavHeader {
-            system_id: sysid as _,
-            component_id: COMPANION_COMPONENT as _,
-            sequence: self.seq as _,
-        };
-        self.seq = self.seq.wrapping_add(1);
+    /// Queue `msg` with `header` (the machine's: component 191 of the
+    /// drone's system, numbered); lost if the link is down (the adapter
+    /// retries what matters).
+    pub fn send(&mut self, header: MavHeader, msg: MavMessage) {
         let _ = self.to_vehicle.try_send((header, msg));
     }
 

@@ -1,0 +1,270 @@
+//! The companion of one drone as a sans-IO state machine: the autopilot
+//! adapter ([`crate::autopilot::Adapter`]), the drone's onboard logic
+//! ([`crate::drone::Drone`]), the status timer and the swarm endpoint
+//! ([`swarm::SwarmEndpoint`]: sign, verify, deframe, decode, encode). It has
+//! the surface of the other machines: frames in with `handle_*(.., now)`,
+//! timers with [`Companion::handle_timeout`] and
+//! [`Companion::poll_timeout`], frames out with
+//! [`Companion::poll_transmit`]. Time is simulated seconds, a parameter; no
+//! clock, socket or global random generator, so a simulation can step
+//! emulated vehicles, companions and a radio medium in virtual time, and
+//! the tokio companion ([`crate::companion`]) drives it over real links as
+//! quinn drives quinn-proto.
+//!
+//! Swarm signing timestamps come from a base the caller gives: at
+//! construction the timestamp at the start time, then
+//! [`Companion::sync_clock`] whenever it wants (the tokio driver passes the
+//! system time before each call, so the timestamps are the wall clock's as
+//! peers and pymavlink expect; a simulation gives a fixed base once and the
+//! timestamps follow simulated time). The signer keeps them strictly
+//! increasing whatever the base does (src/link/signing.rs).
+
+pub mod swarm;
+
+use std::collections::VecDeque;
+use std::sync::Arc;
+
+use mavlink::dialects::ardupilotmega::MavMessage;
+use mavlink::MavHeader;
+
+use crate::autopilot::{Adapter, Event};
+use crate::coalition::instance::Instance;
+use crate::coalition::protocol::{Addr, Time, Timing};
+use crate::drone::{Drone, Flight, Role, Status};
+use crate::link::signing::{Key, Timestamp};
+use crate::link::swarm::{AddrError, SwarmIds, COMPANION_COMPONENT};
+use swarm::{SwarmCounters, SwarmEndpoint, SwarmIn};
+
+/// How often a companion reports its status, simulated seconds.
+pub const STATUS_EVERY_S: f64 = 1.0;
+
+/// Statuses kept for [`Companion::poll_status`] when nobody polls.
+const STATUS_BACKLOG: usize = 8;
+
+/// Signing timestamp units (10 µs) per second.
+const UNITS_PER_S: f64 = 100_000.0;
+
+/// Everything a companion machine needs.
+#[derive(Clone)]
+pub struct Config {
+    /// Role in the fleet.
+    pub role: Role,
+    /// The mission's placed scenario (the fire report every drone derives).
+    pub instance: Arc<Instance>,
+    /// Negotiation timing.
+    pub timing: Timing,
+    /// Station altitudes, speeds, radii.
+    pub flight: Flight,
+    /// Fleet key of the swarm link.
+    pub key: Key,
+    /// Numbering of the fleet.
+    pub ids: SwarmIds,
+}
+
+/// What the companion sends.
+// A frame is built once and moved to its link at once: boxing the message
+// would cost an allocation per frame for nothing.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outgoing {
+    /// A frame for the autopilot (component 191 of the drone's system).
+    Autopilot(MavHeader, MavMessage),
+    /// A datagram for the swarm link (one signed frame).
+    Swarm(Vec<u8>),
+}
+
+/// The swarm address of `role`.
+pub fn addr_of(role: Role) -> Addr {
+    match role {
+        Role::Leader(k) => Addr::Leader(k as u16),
+        Role::Follower(j) => Addr::Follower(j as u16),
+    }
+}
+
+/// One drone's companion, sans IO.
+pub struct Companion {
+    sysid: u8,
+    instance: Arc<Instance>,
+    adapter: Adapter,
+    drone: Drone,
+    swarm: SwarmEndpoint,
+    /// Signing timestamp units at simulated time 0.
+    stamp_base: i128,
+    next_status: f64,
+    seq: u8,
+    to_autopilot: VecDeque<(MavHeader, MavMessage)>,
+    statuses: VecDeque<Status>,
+}
+
+impl Companion {
+    /// A companion started at simulated time `now`, whose swarm signing
+    /// timestamp at `now` is `stamp`. Fails when the role has no system id
+    /// in the fleet's numbering.
+    pub fn new(cfg: &Config, now: f64, stamp: Timestamp) -> Result<Companion, AddrError> {
+        let sysid = cfg.ids.system_id(addr_of(cfg.role))?;
+        let adapter =
+            Adapter::new(Some(sysid), now).with_takeoff_deadline(cfg.flight.takeoff_deadline_s);
+        let drone = Drone::new(
+            cfg.role,
+            &cfg.instance,
+            cfg.timing,
+            cfg.flight,
+            Time::from_secs(now),
+        );
+        let mut c = Companion {
+            sysid,
+            instance: cfg.instance.clone(),
+            adapter,
+            drone,
+            swarm: SwarmEndpoint::new(cfg.key.clone(), cfg.ids.clone(), sysid),
+            stamp_base: 0,
+            next_status: now,
+            seq: 0,
+            to_autopilot: VecDeque::new(),
+            statuses: VecDeque::new(),
+        };
+        c.sync_clock(now, stamp);
+        Ok(c)
+    }
+
+    /// The signing timestamp at simulated time `now` is `stamp` (the
+    /// driver's system time); later frames are stamped from it.
+    pub fn sync_clock(&mut self, now: f64, stamp: Timestamp) {
+        self.stamp_base = stamp.units() as i128 - (now * UNITS_PER_S).round() as i128;
+    }
+
+    fn stamp(&self, now: f64) -> Timestamp {
+        let units = self.stamp_base + (now * UNITS_PER_S).round() as i128;
+        Timestamp::from_units(u64::try_from(units.max(0)).unwrap_or(u64::MAX))
+    }
+
+    /// The drone's system id.
+    pub fn sysid(&self) -> u8 {
+        self.sysid
+    }
+
+    /// The drone's logic (role, phase, station, coalition).
+    pub fn drone(&self) -> &Drone {
+        &self.drone
+    }
+
+    /// The autopilot adapter (the vehicle as its telemetry describes it).
+    pub fn adapter(&self) -> &Adapter {
+        &self.adapter
+    }
+
+    /// The drone's report now.
+    pub fn status(&self) -> Status {
+        self.drone.status(self.adapter.state())
+    }
+
+    /// A frame from the autopilot arrived at `now`.
+    pub fn handle_autopilot(&mut self, header: &MavHeader, msg: &MavMessage, now: f64) {
+        self.adapter.handle(header, msg, now);
+        self.step(now);
+    }
+
+    /// A swarm datagram arrived at `now`: deframed as a whole, verified,
+    /// decoded; what fails is counted ([`Companion::counters`]), never a
+    /// panic.
+    pub fn handle_swarm(&mut self, datagram: &[u8], now: f64) {
+        let t = Time::from_secs(now);
+        for got in self.swarm.receive(datagram, self.stamp(now)) {
+            match got {
+                // A successor is its coalition's leader on the swarm.
+                SwarmIn::Negotiation(r) if r.is_for(self.drone.addr()) => {
+                    self.drone.handle_swarm(&r.msg, t);
+                }
+                SwarmIn::Negotiation(_) => {}
+                SwarmIn::Status {
+                    from,
+                    phase,
+                    battery_s,
+                } => self.drone.handle_status(from, phase, battery_s, t),
+                SwarmIn::Roster { from, roster } => self.drone.handle_roster(from, &roster, t),
+            }
+        }
+        self.step(now);
+    }
+
+    /// Timers due at `now` (calling it early does no harm).
+    pub fn handle_timeout(&mut self, now: f64) {
+        self.step(now);
+    }
+
+    /// When [`Companion::handle_timeout`] next has something to do.
+    pub fn poll_timeout(&self) -> Option<f64> {
+        [
+            Some(self.next_status),
+            self.adapter.poll_timeout(),
+            self.drone.poll_timeout().map(|t| t.secs()),
+        ]
+        .into_iter()
+        .flatten()
+        .reduce(f64::min)
+    }
+
+    /// The next frame for the autopilot, then the next swarm datagram.
+    pub fn poll_transmit(&mut self) -> Option<Outgoing> {
+        if let Some((h, m)) = self.to_autopilot.pop_front() {
+            return Some(Outgoing::Autopilot(h, m));
+        }
+        self.swarm.poll_datagram().map(Outgoing::Swarm)
+    }
+
+    /// The next status report (one a second) for in-process listeners; the
+    /// last few are kept when nobody polls.
+    pub fn poll_status(&mut self) -> Option<Status> {
+        self.statuses.pop_front()
+    }
+
+    /// The swarm endpoint's counters.
+    pub fn counters(&self) -> SwarmCounters {
+        self.swarm.counters()
+    }
+
+    /// Timers, then vehicle events into the drone, intents into the
+    /// adapter, and what they send.
+    fn step(&mut self, now: f64) {
+        let t = Time::from_secs(now);
+        let sysid = self.sysid;
+        self.adapter.handle_timeout(now);
+        self.drone.handle_timeout(t);
+        while let Some(ev) = self.adapter.poll_event() {
+            tracing::debug!(sysid, ?ev, "vehicle event");
+            self.drone.handle_vehicle(&ev);
+            if matches!(ev, Event::Lost) {
+                tracing::warn!(sysid, "autopilot silent for 3 s");
+            }
+        }
+        while let Some(intent) = self.drone.poll_intent() {
+            tracing::info!(sysid, ?intent, "intent");
+            self.adapter.command(intent, now);
+        }
+        while let Some(msg) = self.adapter.poll_transmit() {
+            let header = MavHeader {
+                system_id: sysid as _,
+                component_id: COMPANION_COMPONENT as _,
+                sequence: self.seq as _,
+            };
+            self.seq = self.seq.wrapping_add(1);
+            self.to_autopilot.push_back((header, msg));
+        }
+        let ts = self.stamp(now);
+        while let Some(r) = self.drone.poll_roster() {
+            self.swarm.send_roster(&r, ts);
+        }
+        while let Some(tx) = self.drone.poll_transmit() {
+            self.swarm.send(&tx, ts);
+        }
+        if now >= self.next_status {
+            self.next_status = now + STATUS_EVERY_S;
+            let status = self.status();
+            self.swarm.send_status(&status, &self.instance, now, ts);
+            if self.statuses.len() == STATUS_BACKLOG {
+                self.statuses.pop_front();
+            }
+            self.statuses.push_back(status);
+        }
+    }
+}
