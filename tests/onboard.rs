@@ -607,3 +607,31 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn swarm_timestamps_follow_the_given_base_and_never_go_back() {
+    let mut c = follower();
+    // The signature trailer: link id, 48-bit timestamp, 6 bytes of value.
+    let stamps_at = |c: &mut Companion, now: f64| {
+        c.handle_timeout(now);
+        let mut ts = Vec::new();
+        while let Some(o) = c.poll_transmit() {
+            if let Outgoing::Swarm(d) = o {
+                let mut b = [0u8; 8];
+                b[..6].copy_from_slice(&d[d.len() - 12..d.len() - 6]);
+                ts.push(u64::from_le_bytes(b));
+            }
+        }
+        ts
+    };
+    let unit = |s: u64| (base() + Duration::from_secs(s)).units();
+    // FW_STATUS once a second, stamped base + simulated time.
+    assert_eq!(stamps_at(&mut c, 0.0), [unit(0)]);
+    assert_eq!(stamps_at(&mut c, 1.0), [unit(1)]);
+    // The driver's clock stepped back: still later than the last frame.
+    c.sync_clock(2.0, base());
+    assert_eq!(stamps_at(&mut c, 2.0), [unit(1) + 1]);
+    // And forward: the new base.
+    c.sync_clock(3.0, base() + Duration::from_secs(100));
+    assert_eq!(stamps_at(&mut c, 3.0), [unit(100)]);
+}
