@@ -44,18 +44,11 @@ fn mission() -> Mission {
 }
 
 fn config(mission: &Mission, inst: &Arc<Instance>, role: Role) -> Config {
-    let f = &mission.fleet;
     Config {
         role,
         instance: inst.clone(),
         timing: Timing::from_section(&mission.protocol),
-        flight: Flight {
-            follower_alt_m: f.follower_alt_m,
-            orbit_speed_mps: f.orbit_speed_mps,
-            leader_alt_m: f.leader_alt_m,
-            leader_loiter_radius_m: mission.leaders.loiter_radius_m,
-            takeoff_deadline_s: f.takeoff_deadline_s,
-        },
+        flight: Flight::from_mission(mission),
         key: key(),
         ids: SwarmIds::new(mission.coalitions.count as u16),
     }
