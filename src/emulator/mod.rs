@@ -7,6 +7,7 @@
 //! - [`fixedwing`]: point-mass fixed wing: airspeed, bank-limited turns, loiter guidance.
 //! - [`battery`]: flight time as capacity, drain by state.
 //! - [`boot`]: the boot timeline (GPS, EKF origin, pre-arm, position estimate).
+//! - [`fence`]: geofences: the fence store, its mission protocol, breach state.
 //! - [`params`]: parameter tables (real names and units).
 //! - [`streams`]: telemetry stream scheduling (ArduPilot stream groups).
 //! - [`telemetry`]: telemetry messages from a vehicle snapshot.
@@ -72,6 +73,7 @@ pub mod arducopter;
 pub mod arduplane;
 pub mod battery;
 pub mod boot;
+pub mod fence;
 pub mod fixedwing;
 pub mod fuzz;
 pub mod multicopter;

@@ -30,6 +30,9 @@ pub mod ids {
     pub const EXTENDED_SYS_STATE: u32 = 245;
     /// HOME_POSITION.
     pub const HOME_POSITION: u32 = 242;
+    /// FENCE_STATUS (built by the personality from its fence, not the
+    /// snapshot).
+    pub const FENCE_STATUS: u32 = 162;
 }
 
 /// The messages of an ArduPilot stream group (MAV_DATA_STREAM id), limited
@@ -43,6 +46,7 @@ pub fn ardupilot_group(stream: u8) -> &'static [u32] {
             GPS_RAW_INT,
             POSITION_TARGET_GLOBAL_INT,
             EXTENDED_SYS_STATE,
+            FENCE_STATUS,
         ],
         // POSITION
         6 => &[GLOBAL_POSITION_INT],

@@ -24,6 +24,8 @@ impl ArduCopter {
         if self.last_heartbeat.is_none() {
             self.emit_due(now);
         }
+        let fence = self.fence.poll(now);
+        self.out.extend(fence);
         // Telemetry is due in simulated time: at a high speedup one wake-up
         // covers many physics ticks, each with its own messages.
         while self.last_step + PHYSICS_DT <= now {
@@ -50,8 +52,16 @@ impl ArduCopter {
         let due = self.streams.due(t);
         if !due.is_empty() {
             let snap = self.snapshot(t);
-            self.out
-                .extend(due.into_iter().filter_map(|id| snap.message(id)));
+            for id in due {
+                if id == ids::FENCE_STATUS {
+                    // Sent while the fence is enabled (`send_fence_status`).
+                    if self.fence_enabled() {
+                        self.out.push_back(self.fence_monitor.status());
+                    }
+                } else if let Some(m) = snap.message(id) {
+                    self.out.push_back(m);
+                }
+            }
         }
     }
 
@@ -116,6 +126,7 @@ impl ArduCopter {
             self.dead = true;
             return;
         }
+        self.fence_check(now);
         if !self.failsafe && self.armed && self.battery.remaining() < 0.2 {
             self.failsafe = true;
             self.text(MavSeverity::MAV_SEVERITY_CRITICAL, "Battery 1 is low");

@@ -13,10 +13,12 @@ use mavlink::dialects::ardupilotmega::{self as apm, MavCmd, MavMessage, MavResul
 use mavlink::MavHeader;
 
 mod commands;
+mod fence;
 mod flight;
 
 use super::battery::Battery;
 use super::boot::{Boot, PrearmReport};
+use super::fence::{FenceMonitor, FenceServer, Rules, Zone};
 use super::multicopter::{Enu, Limits, Multicopter};
 use super::params::{Encoding, ParamError, Params};
 use super::streams::{data_stream_request, sr0_param_of, stream_group_of, Streams};
@@ -131,6 +133,11 @@ pub struct ArduCopter {
     dead: bool,
     gps_lost: bool,
     streams: Streams,
+    /// The fence store and its mission protocol.
+    fence: FenceServer,
+    /// The stored fence's zones, and the store generation they are of.
+    fence_zones: (u32, Vec<Zone>),
+    fence_monitor: FenceMonitor,
     out: VecDeque<MavMessage>,
 }
 
@@ -161,6 +168,18 @@ impl ArduCopter {
             ),
             ("BATT_LOW_MAH", 0.0, MAV_PARAM_TYPE_INT32),
             ("BATT_FS_LOW_ACT", 2.0, MAV_PARAM_TYPE_INT8),
+            // AC_Fence's parameters and ArduCopter's defaults
+            // (libraries/AC_Fence/AC_Fence.cpp).
+            ("FENCE_ENABLE", 0.0, MAV_PARAM_TYPE_INT8),
+            ("FENCE_TYPE", 7.0, MAV_PARAM_TYPE_INT8),
+            ("FENCE_ACTION", 1.0, MAV_PARAM_TYPE_INT8),
+            ("FENCE_ALT_MAX", 100.0, MAV_PARAM_TYPE_REAL32),
+            ("FENCE_ALT_MIN", -10.0, MAV_PARAM_TYPE_REAL32),
+            ("FENCE_RADIUS", 300.0, MAV_PARAM_TYPE_REAL32),
+            ("FENCE_MARGIN", 2.0, MAV_PARAM_TYPE_REAL32),
+            ("FENCE_TOTAL", 0.0, MAV_PARAM_TYPE_INT8),
+            ("FENCE_OPTIONS", 0.0, MAV_PARAM_TYPE_INT16),
+            ("FENCE_AUTOENABLE", 0.0, MAV_PARAM_TYPE_INT8),
             // Stream rates of SERIAL0 in Hz, per ArduPilot stream group;
             // 0 on SITL's first port, so nothing streams until asked.
             ("SR0_EXT_STAT", 0.0, MAV_PARAM_TYPE_INT16),
@@ -194,6 +213,9 @@ impl ArduCopter {
             dead: false,
             gps_lost: false,
             streams: Streams::default(),
+            fence: FenceServer::new(sysid, Rules::ARDUPILOT),
+            fence_zones: (0, Vec::new()),
+            fence_monitor: FenceMonitor::default(),
             out: VecDeque::new(),
         };
         c.text(
@@ -228,6 +250,11 @@ impl ArduCopter {
     /// Armed state.
     pub fn armed(&self) -> bool {
         self.armed
+    }
+
+    /// The fence store (items uploaded with the mission protocol).
+    pub fn fence(&self) -> &FenceServer {
+        &self.fence
     }
 
     /// Position from home, metres east/north/up.
@@ -302,6 +329,10 @@ impl ArduCopter {
     /// A frame arrived at `now` (sim seconds).
     pub fn handle(&mut self, header: &MavHeader, msg: &MavMessage, now: f64) {
         if self.dead {
+            return;
+        }
+        if let Some(reply) = self.fence.handle(header, msg, now) {
+            self.out.extend(reply);
             return;
         }
         if let Some(req) = self.params.request(msg, self.sysid, Encoding::CCast) {

@@ -97,7 +97,7 @@ impl ArduPlane {
     }
 
     /// `Plane::set_guided_WP`: the target and the loiter direction.
-    fn set_guided_wp(&mut self, wp: Waypoint) {
+    pub(super) fn set_guided_wp(&mut self, wp: Waypoint) {
         self.loiter_dir = if self.params.get("WP_LOITER_RAD") < 0.0 || wp.ccw {
             -1.0
         } else {

@@ -23,6 +23,8 @@ impl ArduPlane {
         if self.last_heartbeat.is_none() {
             self.emit_due(now);
         }
+        let fence = self.fence.poll(now);
+        self.out.extend(fence);
         // Telemetry is due in simulated time: at a high speedup one wake-up
         // covers many physics ticks, each with its own messages.
         while self.last_step + PHYSICS_DT <= now {
@@ -53,7 +55,14 @@ impl ArduPlane {
         if !due.is_empty() {
             let msgs: Vec<_> = due
                 .into_iter()
-                .filter_map(|id| self.message(id, t))
+                .filter_map(|id| {
+                    if id == ids::FENCE_STATUS {
+                        // Sent while the fence is enabled (`send_fence_status`).
+                        self.fence_enabled().then(|| self.fence_monitor.status())
+                    } else {
+                        self.message(id, t)
+                    }
+                })
                 .collect();
             self.out.extend(msgs);
         }
@@ -117,6 +126,7 @@ impl ArduPlane {
             self.dead = true;
             return;
         }
+        self.fence_check(now);
         if !self.failsafe && self.armed && self.battery.remaining() < 0.2 {
             self.failsafe = true;
             self.text(MavSeverity::MAV_SEVERITY_CRITICAL, "Battery 1 is low");

@@ -14,11 +14,13 @@ use mavlink::dialects::ardupilotmega::{self as apm, MavCmd, MavMessage, MavResul
 use mavlink::MavHeader;
 
 mod commands;
+mod fence;
 mod flight;
 mod telemetry;
 
 use super::battery::Battery;
 use super::boot::{Boot, PrearmReport};
+use super::fence::{FenceMonitor, FenceServer, Rules, Zone};
 use super::fixedwing::{FixedWing, Limits};
 use super::multicopter::Enu;
 use super::params::{Encoding, ParamError, Params};
@@ -142,6 +144,11 @@ pub struct ArduPlane {
     dead: bool,
     gps_lost: bool,
     streams: Streams,
+    /// The fence store and its mission protocol.
+    fence: FenceServer,
+    /// The stored fence's zones, and the store generation they are of.
+    fence_zones: (u32, Vec<Zone>),
+    fence_monitor: FenceMonitor,
     out: VecDeque<MavMessage>,
 }
 
@@ -178,6 +185,22 @@ impl ArduPlane {
             ),
             // 0 None, 1 RTL, 2 Land (RTL without a landing sequence).
             ("BATT_FS_LOW_ACT", 0.0, MAV_PARAM_TYPE_INT8),
+            // AC_Fence's parameters and ArduPlane's defaults
+            // (libraries/AC_Fence/AC_Fence.cpp): the polygon fence only,
+            // and no mode change out of the fence action until the breach
+            // clears (FENCE_OPTIONS bit 0).
+            ("FENCE_ENABLE", 0.0, MAV_PARAM_TYPE_INT8),
+            ("FENCE_TYPE", 4.0, MAV_PARAM_TYPE_INT8),
+            ("FENCE_ACTION", 1.0, MAV_PARAM_TYPE_INT8),
+            ("FENCE_ALT_MAX", 100.0, MAV_PARAM_TYPE_REAL32),
+            ("FENCE_ALT_MIN", -10.0, MAV_PARAM_TYPE_REAL32),
+            ("FENCE_RADIUS", 300.0, MAV_PARAM_TYPE_REAL32),
+            ("FENCE_MARGIN", 2.0, MAV_PARAM_TYPE_REAL32),
+            ("FENCE_TOTAL", 0.0, MAV_PARAM_TYPE_INT8),
+            ("FENCE_OPTIONS", 1.0, MAV_PARAM_TYPE_INT16),
+            ("FENCE_AUTOENABLE", 0.0, MAV_PARAM_TYPE_INT8),
+            ("FENCE_RET_RALLY", 0.0, MAV_PARAM_TYPE_INT8),
+            ("FENCE_RET_ALT", 0.0, MAV_PARAM_TYPE_INT16),
             // AP_L1_Control: 0 scales every loiter radius by EAS2TAS².
             ("NAVL1_LIM_BANK", 0.0, MAV_PARAM_TYPE_REAL32),
             ("SIM_WIND_SPD", 0.0, MAV_PARAM_TYPE_REAL32),
@@ -216,6 +239,9 @@ impl ArduPlane {
             dead: false,
             gps_lost: false,
             streams: Streams::default(),
+            fence: FenceServer::new(sysid, Rules::ARDUPILOT),
+            fence_zones: (0, Vec::new()),
+            fence_monitor: FenceMonitor::default(),
             out: VecDeque::new(),
         };
         for (name, group) in SR0_PARAMS {
@@ -379,6 +405,10 @@ impl ArduPlane {
     /// A frame arrived at `now` (sim seconds).
     pub fn handle(&mut self, header: &MavHeader, msg: &MavMessage, now: f64) {
         if self.dead {
+            return;
+        }
+        if let Some(reply) = self.fence.handle(header, msg, now) {
+            self.out.extend(reply);
             return;
         }
         if let Some(req) = self.params.request(msg, self.sysid, Encoding::CCast) {

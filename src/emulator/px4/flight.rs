@@ -27,6 +27,9 @@ impl Px4 {
         if self.last_heartbeat.is_none() {
             self.emit_due(now);
         }
+        let link = Link::Only(self.fence_link);
+        let fence = self.fence.poll(now);
+        self.out.extend(fence.into_iter().map(|m| (link, m)));
         while self.last_step + PHYSICS_DT <= now {
             self.last_step += PHYSICS_DT;
             self.physics(self.last_step);
@@ -131,6 +134,7 @@ impl Px4 {
             return;
         }
         self.failsafes(now);
+        self.fence_check(now);
         self.auto_disarm(now);
     }
 

@@ -14,10 +14,12 @@ use mavlink::dialects::ardupilotmega::{self as apm, MavCmd, MavMessage, MavResul
 use mavlink::MavHeader;
 
 mod commands;
+mod fence;
 mod flight;
 
 use super::battery::Battery;
 use super::boot::Boot;
+use super::fence::{FenceMonitor, FenceServer, Rules, Zone};
 use super::multicopter::{Enu, Limits, Multicopter};
 use super::params::{Encoding, ParamError, ParamRequest, Params};
 use super::streams::{ids, Streams};
@@ -136,6 +138,13 @@ pub struct Px4 {
     gps_lost: bool,
     ready_sent: bool,
     streams: [Streams; 2],
+    /// The fence store and its mission protocol.
+    fence: FenceServer,
+    /// The stored fence's zones, and the store generation they are of.
+    fence_zones: (u32, Vec<Zone>),
+    fence_monitor: FenceMonitor,
+    /// The link the last fence-protocol frame came in on (PX4 answers there).
+    fence_link: u8,
     out: VecDeque<(Link, MavMessage)>,
 }
 
@@ -170,6 +179,14 @@ impl Px4 {
                 Battery::capacity_mah(flight_time_s) as f32,
                 MAV_PARAM_TYPE_REAL32,
             ),
+            // The geofence (src/modules/navigator/geofence_params.c).
+            ("GF_ACTION", 2.0, MAV_PARAM_TYPE_INT32),
+            ("GF_ALTMODE", 0.0, MAV_PARAM_TYPE_INT32),
+            ("GF_SOURCE", 0.0, MAV_PARAM_TYPE_INT32),
+            ("GF_COUNT", -1.0, MAV_PARAM_TYPE_INT32),
+            ("GF_MAX_HOR_DIST", 0.0, MAV_PARAM_TYPE_REAL32),
+            ("GF_MAX_VER_DIST", 0.0, MAV_PARAM_TYPE_REAL32),
+            ("GF_PREDICT", 0.0, MAV_PARAM_TYPE_INT32),
         ]);
         let mut v = Px4 {
             sysid,
@@ -196,6 +213,10 @@ impl Px4 {
             gps_lost: false,
             ready_sent: false,
             streams: [Streams::default(), Streams::default()],
+            fence: FenceServer::new(sysid, Rules::PX4),
+            fence_zones: (0, Vec::new()),
+            fence_monitor: FenceMonitor::default(),
+            fence_link: LINK_GCS,
             out: VecDeque::new(),
         };
         v.default_streams(now);
@@ -307,6 +328,12 @@ impl Px4 {
             return;
         }
         let link = link.min(LINK_GCS);
+        if let Some(reply) = self.fence.handle(header, msg, now) {
+            self.fence_link = link;
+            self.out
+                .extend(reply.into_iter().map(|m| (Link::Only(link), m)));
+            return;
+        }
         if let Some(req) = self.params.request(msg, self.sysid, Encoding::Bytewise) {
             // PX4 answers a read on its link and broadcasts a new value on
             // every link.

@@ -1,0 +1,83 @@
+//! ArduCopter's fence: FENCE_ENABLE and FENCE_TYPE choose the fences
+//! (maximum altitude, the circle of FENCE_RADIUS around home, the uploaded
+//! polygons and circles), checked every physics tick (ArduCopter checks at
+//! 25 Hz, `Copter::fence_checks_async`); a new breach while armed takes
+//! FENCE_ACTION (ArduCopter/fence.cpp, `Copter::fence_check`): on the
+//! ground disarm, more than 100 m out LAND, else RTL (LAND if RTL is
+//! refused), LAND, or BRAKE; STATUSTEXT "<fences> breached" and "Fence
+//! breach cleared" (NOTICE), FENCE_STATUS at once on a new breach and on
+//! the EXTENDED_STATUS stream while the fence is enabled.
+
+use mavlink::dialects::ardupilotmega::{MavResult, MavSeverity};
+
+use super::{mode, ArduCopter};
+use crate::emulator::fence::breach::TYPE_POLYGON;
+use crate::emulator::fence::breach::{fence_names, Limits, TYPE_ALT_MAX, TYPE_CIRCLE};
+use crate::emulator::fence::{zones, FenceAction};
+use crate::model::Vec2;
+
+impl ArduCopter {
+    /// FENCE_ENABLE is set.
+    pub(super) fn fence_enabled(&self) -> bool {
+        self.params.get("FENCE_ENABLE") as i32 == 1
+    }
+
+    /// Fence types breached now (FENCE_TYPE bits).
+    pub fn fence_breaches(&self) -> u8 {
+        self.fence_monitor.breaches()
+    }
+
+    pub(super) fn fence_check(&mut self, now: f64) {
+        if !self.fence_enabled() {
+            self.fence_monitor.clear();
+            return;
+        }
+        if self.fence_zones.0 != self.fence.generation() {
+            self.fence_zones = (
+                self.fence.generation(),
+                zones(self.fence.items(), &self.home),
+            );
+        }
+        let configured = self.params.get("FENCE_TYPE") as i32 as u8;
+        let lim = Limits {
+            enabled: configured & (TYPE_ALT_MAX | TYPE_CIRCLE | TYPE_POLYGON),
+            alt_max_m: self.params.get("FENCE_ALT_MAX") as f64,
+            radius_m: self.params.get("FENCE_RADIUS") as f64,
+            zones: &self.fence_zones.1,
+            union: (self.params.get("FENCE_OPTIONS") as i32) & 2 != 0,
+        };
+        let pos = Vec2::new(self.frame.pos.x, self.frame.pos.y);
+        let boot_ms = ((now - self.boot_at) * 1000.0).max(0.0) as u32;
+        let check = self
+            .fence_monitor
+            .check(&lim, pos, self.frame.pos.z, boot_ms);
+        let landed = self.frame.on_ground();
+        if check.cleared && !landed {
+            self.text(MavSeverity::MAV_SEVERITY_NOTICE, "Fence breach cleared");
+        }
+        if check.new == 0 || !self.armed {
+            return;
+        }
+        self.out.push_back(self.fence_monitor.status());
+        if !landed {
+            let text = format!("{} breached", fence_names(check.new));
+            self.text(MavSeverity::MAV_SEVERITY_NOTICE, &text);
+        }
+        let action = FenceAction::copter(self.params.get("FENCE_ACTION"), check.distance_m);
+        if action == FenceAction::Report {
+            return;
+        }
+        if landed {
+            self.disarm("Disarming motors");
+            return;
+        }
+        let first = match action {
+            FenceAction::Rtl => mode::RTL,
+            FenceAction::Brake => mode::BRAKE,
+            _ => mode::LAND,
+        };
+        if self.set_mode(first, now) != MavResult::MAV_RESULT_ACCEPTED {
+            self.set_mode(mode::LAND, now);
+        }
+    }
+}
