@@ -48,6 +48,11 @@ pub enum Event {
     /// A step of the current intent was refused for good, or the vehicle
     /// was still saying "not yet" at the deadline; the intent is dropped.
     CommandFailed(Failure),
+    /// The geofence was uploaded and turned on.
+    FenceUploaded,
+    /// The geofence upload failed; the vehicle's fence is as it was, or
+    /// uploaded but not turned on (the reason says which phase).
+    FenceFailed(super::fence::FenceFailure),
     /// The intent cannot be flown (invalid, or not in this state).
     IntentRejected {
         /// The intent.

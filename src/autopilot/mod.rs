@@ -19,6 +19,8 @@
 //! - [`patience`]: which refusals mean "not yet", the back-off, the
 //!   takeoff deadline.
 //! - [`intent`]: the goals.
+//! - [`fence`]: the geofence upload (mission protocol for fences, the
+//!   enabling parameters), run beside the plan ([`Adapter::upload_fence`]).
 //! - `event`: the events, and the telemetry transitions that raise them.
 //! - `plan` with `arducopter`, `arduplane`, `px4`: each intent as steps per
 //!   family; `watch`: the goals a plan waits for in the telemetry;
@@ -38,6 +40,7 @@ mod arduplane;
 pub mod commands;
 mod event;
 pub mod family;
+pub mod fence;
 pub mod intent;
 mod link;
 pub mod patience;
@@ -51,6 +54,7 @@ pub use arduplane::flown_loiter_radius;
 pub use commands::{Ack, Command, CommandTracker, RetryPolicy};
 pub use event::{Event, FailsafeReason, Failure};
 pub use family::{Family, FlightMode};
+pub use fence::{FenceFailure, FenceSpec};
 pub use intent::Intent;
 pub use patience::DEFAULT_TAKEOFF_DEADLINE_S;
 pub use telemetry::VehicleState;
@@ -120,6 +124,8 @@ pub struct Adapter {
     stream: Option<Setpoints>,
     seen: Seen,
     takeoff_deadline_s: f64,
+    /// A fence upload under way.
+    fence: Option<fence::FenceUpload>,
     out: VecDeque<MavMessage>,
     events: VecDeque<Event>,
 }
@@ -149,6 +155,7 @@ impl Adapter {
             stream: None,
             seen: Seen::default(),
             takeoff_deadline_s: DEFAULT_TAKEOFF_DEADLINE_S,
+            fence: None,
             out: VecDeque::new(),
             events: VecDeque::new(),
         }
@@ -211,6 +218,9 @@ impl Adapter {
             _ => {}
         }
         self.state.update(msg, now);
+        if let Some(f) = self.fence.as_mut() {
+            f.handle(msg, now);
+        }
         match msg {
             MavMessage::HEARTBEAT(_) => self.on_heartbeat(now),
             MavMessage::COMMAND_ACK(a) => {
@@ -227,6 +237,9 @@ impl Adapter {
     /// setpoint streams, the companion's heartbeat.
     pub fn handle_timeout(&mut self, now: f64) {
         self.tracker.handle_timeout(now);
+        if let Some(f) = self.fence.as_mut() {
+            f.handle_timeout(now);
+        }
         if self.connection == Connection::Up
             && self
                 .state
@@ -257,6 +270,7 @@ impl Adapter {
             self.stream.as_ref().map(|s| s.next_at()),
             self.plan.as_ref().and_then(|p| p.wake_at()),
             self.link_timeout(),
+            self.fence.as_ref().and_then(|f| f.poll_timeout()),
         ]
         .into_iter()
         .flatten()
@@ -291,6 +305,41 @@ impl Adapter {
             self.start_plan(now);
         }
         self.drive(now);
+    }
+
+    /// Upload `spec` as the vehicle's geofence and turn it on (the
+    /// mission protocol for fences, then the family's enabling
+    /// parameters); [`Event::FenceUploaded`] or [`Event::FenceFailed`]
+    /// says how it went. Runs beside the current intent; a second call
+    /// replaces an upload under way.
+    pub fn upload_fence(&mut self, spec: &FenceSpec, now: f64) {
+        self.fence = None;
+        let (Some(sysid), Some(family)) = (self.sysid, self.state.family) else {
+            self.events
+                .push_back(Event::FenceFailed(FenceFailure::NotConnected));
+            return;
+        };
+        match fence::FenceUpload::start(spec, sysid, family, now) {
+            Ok(u) => self.fence = Some(u),
+            Err(e) => self.events.push_back(Event::FenceFailed(e)),
+        }
+        self.drive(now);
+    }
+
+    /// Collect the fence upload's frames, and its outcome once over.
+    fn drive_fence(&mut self) {
+        let Some(f) = self.fence.as_mut() else {
+            return;
+        };
+        while let Some(m) = f.poll_transmit() {
+            self.out.push_back(m);
+        }
+        match f.outcome() {
+            Some(Ok(())) => self.events.push_back(Event::FenceUploaded),
+            Some(Err(e)) => self.events.push_back(Event::FenceFailed(e.clone())),
+            None => return,
+        }
+        self.fence = None;
     }
 
     fn on_heartbeat(&mut self, now: f64) {
@@ -332,6 +381,7 @@ impl Adapter {
         self.drive_plan(now);
         self.drive_stream(now);
         self.upkeep(now);
+        self.drive_fence();
         while let Some(m) = self.tracker.poll_transmit() {
             self.out.push_back(m);
         }

@@ -291,8 +291,9 @@ impl FenceServer {
 
     fn item(&mut self, h: &MavHeader, m: &apm::MISSION_ITEM_INT_DATA, now: f64) -> Vec<MavMessage> {
         let Some(u) = &mut self.upload else {
-            // No upload under way: ArduPilot answers nothing useful; say so.
-            return vec![ack(h, MavMissionResult::MAV_MISSION_DENIED)];
+            // No upload under way: MAV_MISSION_ERROR (GCS_Common.cpp's
+            // `handle_mission_item`; not verified on SITL).
+            return vec![ack(h, MavMissionResult::MAV_MISSION_ERROR)];
         };
         if m.seq as usize != u.items.len() {
             return vec![ack(h, MavMissionResult::MAV_MISSION_INVALID_SEQUENCE)];

@@ -61,7 +61,13 @@ impl Px4 {
         };
         self.text(MavSeverity::MAV_SEVERITY_CRITICAL, "Geofence breached");
         match action {
-            FenceAction::Hold => self.enter(Nav::Hold, now),
+            FenceAction::Hold => {
+                // A new hold point where the breach was seen, even when
+                // the vehicle was already in Hold flying a reposition.
+                self.enter(Nav::Hold, now);
+                self.target = Some(self.frame.pos);
+                self.leg_speed = None;
+            }
             FenceAction::Rtl => self.enter(Nav::Rtl, now),
             FenceAction::Land => self.enter(Nav::Land, now),
             FenceAction::Terminate => {
