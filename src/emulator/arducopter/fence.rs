@@ -4,7 +4,7 @@
 //! 25 Hz, `Copter::fence_checks_async`); a new breach while armed takes
 //! FENCE_ACTION (ArduCopter/fence.cpp, `Copter::fence_check`): on the
 //! ground disarm, more than 100 m out LAND, else RTL (LAND if RTL is
-//! refused), LAND, or BRAKE; STATUSTEXT "<fences> breached" and "Fence
+//! refused), LAND, or BRAKE; STATUSTEXT `"<fences> breached"` and "Fence
 //! breach cleared" (NOTICE), FENCE_STATUS at once on a new breach and on
 //! the EXTENDED_STATUS stream while the fence is enabled.
 

@@ -1,7 +1,7 @@
 //! ArduPlane's fence (ArduPlane/fence.cpp, `Plane::fence_check`): the
 //! fences FENCE_ENABLE and FENCE_TYPE choose (the polygon alone by
-//! default), a new breach while armed and flying prints "<fences>
-//! breached" and takes FENCE_ACTION: 1 (and 8 without a landing sequence)
+//! default), a new breach while armed and flying prints `"<fences>
+//! breached"` and takes FENCE_ACTION: 1 (and 8 without a landing sequence)
 //! RTL, 6 and 7 GUIDED to the fence's return point (its RETURN_POINT item,
 //! else the centre of the first inclusion polygon), 0 report only.
 //! FENCE_STATUS at once on a new breach and on the EXTENDED_STATUS stream
