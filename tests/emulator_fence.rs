@@ -339,3 +339,47 @@ fn px4_asks_with_mission_request_int_and_keeps_the_frame() {
         (MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT, 30.0)
     );
 }
+
+#[test]
+fn do_fence_enable_turns_the_fence_on_without_the_parameter() {
+    use firewatch::emulator::command_long;
+    use mavlink::dialects::ardupilotmega::MavResult;
+    let mut c = copter();
+    let fence_enable = |c: &mut ArduCopter, p1: f32| {
+        c.handle(
+            &GCS,
+            &command_long(
+                1,
+                MavCmd::MAV_CMD_DO_FENCE_ENABLE,
+                [p1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            ),
+            1.0,
+        );
+        drain(c)
+            .into_iter()
+            .find_map(|m| match m {
+                MavMessage::COMMAND_ACK(a) => Some(a.result),
+                _ => None,
+            })
+            .expect("an ack")
+    };
+    let status = |c: &mut ArduCopter, t: f64| {
+        c.step(t);
+        drain(c)
+            .into_iter()
+            .any(|m| matches!(m, MavMessage::FENCE_STATUS(_)))
+    };
+    // FENCE_STATUS streams with EXTENDED_STATUS only while the fence is on.
+    c.set_param("SR0_EXT_STAT", 2.0, 0.0).unwrap();
+    assert!(!status(&mut c, 2.0));
+    assert_eq!(fence_enable(&mut c, 1.0), MavResult::MAV_RESULT_ACCEPTED);
+    assert!(status(&mut c, 3.0));
+    assert_eq!(
+        c.params.get("FENCE_ENABLE"),
+        0.0,
+        "the parameter is not changed"
+    );
+    assert_eq!(fence_enable(&mut c, 0.0), MavResult::MAV_RESULT_ACCEPTED);
+    assert!(!status(&mut c, 4.0));
+    assert_eq!(fence_enable(&mut c, 5.0), MavResult::MAV_RESULT_FAILED);
+}

@@ -150,6 +150,7 @@ impl ArduCopter {
                 }
                 MavResult::MAV_RESULT_ACCEPTED
             }
+            MAV_CMD_DO_FENCE_ENABLE => self.fence_command(p[0]),
             // ArduCopter has no DO_ORBIT; unknown commands alike.
             _ => MavResult::MAV_RESULT_UNSUPPORTED,
         }

@@ -18,7 +18,7 @@ mod flight;
 
 use super::battery::Battery;
 use super::boot::{Boot, PrearmReport};
-use super::fence::{FenceMonitor, FenceServer, Rules, Zone};
+use super::fence::{FenceMonitor, FenceServer, FenceSwitch, Rules, Zone};
 use super::multicopter::{Enu, Limits, Multicopter};
 use super::params::{Encoding, ParamError, Params};
 use super::streams::{data_stream_request, sr0_param_of, stream_group_of, Streams};
@@ -138,6 +138,7 @@ pub struct ArduCopter {
     /// The stored fence's zones, and the store generation they are of.
     fence_zones: (u32, Vec<Zone>),
     fence_monitor: FenceMonitor,
+    fence_switch: FenceSwitch,
     out: VecDeque<MavMessage>,
 }
 
@@ -216,6 +217,7 @@ impl ArduCopter {
             fence: FenceServer::new(sysid, Rules::ARDUPILOT),
             fence_zones: (0, Vec::new()),
             fence_monitor: FenceMonitor::default(),
+            fence_switch: FenceSwitch::default(),
             out: VecDeque::new(),
         };
         c.text(

@@ -195,6 +195,7 @@ impl ArduPlane {
                 MavResult::MAV_RESULT_ACCEPTED
             }
             MAV_CMD_DO_CHANGE_SPEED => self.change_speed(p),
+            MAV_CMD_DO_FENCE_ENABLE => self.fence_command(p[0]),
             MAV_CMD_SET_MESSAGE_INTERVAL => {
                 if self.streams.set_message_interval(p[0], p[1], now) {
                     MavResult::MAV_RESULT_ACCEPTED

@@ -8,7 +8,7 @@
 //! while the fence is enabled. The altitude of the GUIDED return (here
 //! FENCE_RET_ALT when set, else the current altitude) is not verified.
 
-use mavlink::dialects::ardupilotmega::MavSeverity;
+use mavlink::dialects::ardupilotmega::{MavResult, MavSeverity};
 
 use super::{mode, ArduPlane, Waypoint};
 use crate::emulator::fence::breach::TYPE_POLYGON;
@@ -17,9 +17,18 @@ use crate::emulator::fence::{return_point, zones, FenceAction, FenceServer};
 use crate::model::Vec2;
 
 impl ArduPlane {
-    /// FENCE_ENABLE is set.
+    /// The fence is on: FENCE_ENABLE, or MAV_CMD_DO_FENCE_ENABLE since.
     pub(super) fn fence_enabled(&self) -> bool {
-        self.params.get("FENCE_ENABLE") as i32 == 1
+        self.fence_switch.enabled(self.params.get("FENCE_ENABLE"))
+    }
+
+    /// MAV_CMD_DO_FENCE_ENABLE.
+    pub(super) fn fence_command(&mut self, p1: f32) -> MavResult {
+        let configured = self.params.get("FENCE_TYPE") as i32 as u8;
+        let present = configured & (TYPE_ALT_MAX | TYPE_CIRCLE) != 0
+            || (configured & TYPE_POLYGON != 0 && !self.fence.items().is_empty());
+        let param = self.params.get("FENCE_ENABLE");
+        self.fence_switch.command(p1, param, present)
     }
 
     /// Fence types breached now (FENCE_TYPE bits).

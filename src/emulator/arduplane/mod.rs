@@ -20,7 +20,7 @@ mod telemetry;
 
 use super::battery::Battery;
 use super::boot::{Boot, PrearmReport};
-use super::fence::{FenceMonitor, FenceServer, Rules, Zone};
+use super::fence::{FenceMonitor, FenceServer, FenceSwitch, Rules, Zone};
 use super::fixedwing::{FixedWing, Limits};
 use super::multicopter::Enu;
 use super::params::{Encoding, ParamError, Params};
@@ -149,6 +149,7 @@ pub struct ArduPlane {
     /// The stored fence's zones, and the store generation they are of.
     fence_zones: (u32, Vec<Zone>),
     fence_monitor: FenceMonitor,
+    fence_switch: FenceSwitch,
     out: VecDeque<MavMessage>,
 }
 
@@ -242,6 +243,7 @@ impl ArduPlane {
             fence: FenceServer::new(sysid, Rules::ARDUPILOT),
             fence_zones: (0, Vec::new()),
             fence_monitor: FenceMonitor::default(),
+            fence_switch: FenceSwitch::default(),
             out: VecDeque::new(),
         };
         for (name, group) in SR0_PARAMS {

@@ -7,7 +7,9 @@
 //! (ArduCopter/fence.cpp, ArduPlane/fence.cpp, PX4's GF_ACTION in
 //! src/modules/navigator/geofence_params.c).
 
-use mavlink::dialects::ardupilotmega::{self as apm, FenceBreach, FenceMitigate, MavMessage};
+use mavlink::dialects::ardupilotmega::{
+    self as apm, FenceBreach, FenceMitigate, MavMessage, MavResult,
+};
 
 use super::{outside, Zone};
 use crate::model::Vec2;
@@ -103,6 +105,42 @@ pub fn fence_names(mask: u8) -> String {
     }
     s.push_str(if set.len() > 1 { " fences" } else { " fence" });
     s
+}
+
+/// ArduPilot's fence switch: FENCE_ENABLE, and MAV_CMD_DO_FENCE_ENABLE
+/// which turns the fence on or off without changing the parameter, until
+/// the parameter changes again (`AC_Fence::update`,
+/// `GCS_MAVLINK::handle_command_do_fence_enable`).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FenceSwitch {
+    /// The command's setting, and FENCE_ENABLE's value when it came.
+    command: Option<(bool, f32)>,
+}
+
+impl FenceSwitch {
+    /// Whether the fence is on, with FENCE_ENABLE at `param`.
+    pub fn enabled(&self, param: f32) -> bool {
+        match self.command {
+            Some((on, at)) if at == param => on,
+            _ => param as i32 == 1,
+        }
+    }
+
+    /// MAV_CMD_DO_FENCE_ENABLE with `p1` (0 off, 1 on, 2 the floor off,
+    /// which is not emulated); `present`: some configured fence exists
+    /// (enabling none is FAILED).
+    pub fn command(&mut self, p1: f32, param: f32, present: bool) -> MavResult {
+        if !p1.is_finite() {
+            return MavResult::MAV_RESULT_FAILED;
+        }
+        match p1 as i32 {
+            0 => self.command = Some((false, param)),
+            1 if present => self.command = Some((true, param)),
+            2 => {}
+            _ => return MavResult::MAV_RESULT_FAILED,
+        }
+        MavResult::MAV_RESULT_ACCEPTED
+    }
 }
 
 /// What one check found.
@@ -221,6 +259,20 @@ mod tests {
             "Max Alt and Polygon fences"
         );
         assert_eq!(fence_names(7), "Max Alt, Circle and Polygon fences");
+    }
+
+    #[test]
+    fn the_command_switches_until_the_parameter_changes() {
+        let mut s = FenceSwitch::default();
+        assert!(!s.enabled(0.0));
+        assert_eq!(s.command(1.0, 0.0, false), MavResult::MAV_RESULT_FAILED);
+        assert_eq!(s.command(1.0, 0.0, true), MavResult::MAV_RESULT_ACCEPTED);
+        assert!(s.enabled(0.0), "on, FENCE_ENABLE still 0");
+        assert_eq!(s.command(0.0, 0.0, true), MavResult::MAV_RESULT_ACCEPTED);
+        assert!(!s.enabled(0.0));
+        // Setting FENCE_ENABLE afterwards decides again.
+        assert!(s.enabled(1.0));
+        assert_eq!(s.command(7.0, 0.0, true), MavResult::MAV_RESULT_FAILED);
     }
 
     #[test]

@@ -18,7 +18,7 @@ use crate::model::{GeoOrigin, Vec2};
 pub mod breach;
 pub mod protocol;
 
-pub use breach::{FenceAction, FenceMonitor};
+pub use breach::{FenceAction, FenceMonitor, FenceSwitch};
 pub use protocol::{FenceServer, Rules};
 
 /// What a fence item is, from its MAV_CMD (5000-5004).
