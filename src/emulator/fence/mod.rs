@@ -348,6 +348,42 @@ mod tests {
     }
 
     #[test]
+    fn circles_and_the_return_point() {
+        let h = home();
+        let item = |kind, param1, east: f64, north: f64| {
+            let (lat, lon) = h.to_wgs84(Vec2::new(east, north));
+            FenceItem {
+                kind,
+                param1,
+                lat: (lat * 1e7) as i32,
+                lon: (lon * 1e7) as i32,
+                z: 0.0,
+                frame: MavFrame::MAV_FRAME_GLOBAL,
+            }
+        };
+        let items = vec![
+            item(FenceKind::CircleInclusion, 200.0, 0.0, 0.0),
+            item(FenceKind::CircleExclusion, 30.0, 100.0, 0.0),
+            item(FenceKind::ReturnPoint, 0.0, -50.0, 20.0),
+        ];
+        validate(&items).unwrap();
+        let z = zones(&items, &h);
+        assert_eq!(outside(&z, Vec2::new(0.0, 150.0), false), None);
+        let d = outside(&z, Vec2::new(0.0, 250.0), false).unwrap();
+        assert!((d - 50.0).abs() < 0.5, "{d}");
+        let d = outside(&z, Vec2::new(90.0, 0.0), false).unwrap();
+        assert!((d - 20.0).abs() < 0.5, "{d}");
+        let r = return_point(&items, &h).unwrap();
+        assert!((r - Vec2::new(-50.0, 20.0)).norm() < 0.1);
+        let mut two = items.clone();
+        two.push(items[2]);
+        assert_eq!(validate(&two), Err(FenceError::MultipleReturnPoints));
+        let mut bad = items;
+        bad[0].param1 = 0.0;
+        assert_eq!(validate(&bad), Err(FenceError::BadRadius));
+    }
+
+    #[test]
     fn validation_words_the_fault() {
         let h = home();
         let mut items = square(&h, 100.0, FenceKind::PolygonInclusion);
