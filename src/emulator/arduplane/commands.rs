@@ -97,7 +97,7 @@ impl ArduPlane {
     }
 
     /// `Plane::set_guided_WP`: the target and the loiter direction.
-    fn set_guided_wp(&mut self, wp: Waypoint) {
+    pub(super) fn set_guided_wp(&mut self, wp: Waypoint) {
         self.loiter_dir = if self.params.get("WP_LOITER_RAD") < 0.0 || wp.ccw {
             -1.0
         } else {
@@ -195,6 +195,7 @@ impl ArduPlane {
                 MavResult::MAV_RESULT_ACCEPTED
             }
             MAV_CMD_DO_CHANGE_SPEED => self.change_speed(p),
+            MAV_CMD_DO_FENCE_ENABLE => self.fence_command(p[0]),
             MAV_CMD_SET_MESSAGE_INTERVAL => {
                 if self.streams.set_message_interval(p[0], p[1], now) {
                     MavResult::MAV_RESULT_ACCEPTED
