@@ -327,6 +327,32 @@ fn a_follower_and_its_leader_fly_their_mission_in_virtual_time() {
     );
     println!("leader {d:.0} m from the centre at {:.0} s", sim.now);
 
+    // Each companion fenced its vehicle in: the field and its home, with
+    // the margin, as crate::drone::fence draws it.
+    for (name, items, home) in [
+        ("follower", sim.follower.vehicle.fence().items(), sim.follower.home),
+        ("leader", sim.leader.vehicle.fence().items(), sim.leader.home),
+    ] {
+        let sc = &sim.inst.scenario;
+        let want = firewatch::drone::fence::mission_fence(
+            &sc.origin,
+            sc.field_m,
+            home,
+            mission().fleet.leader_alt_m,
+        );
+        let got: Vec<(f64, f64)> = items
+            .iter()
+            .map(|i| (i.lat as f64 * 1e-7, i.lon as f64 * 1e-7))
+            .collect();
+        assert_eq!(got.len(), 4, "{name}: fence {got:?}");
+        for (g, w) in got.iter().zip(&want.inclusion) {
+            assert!(
+                (g.0 - w.0).abs() < 2e-7 && (g.1 - w.1).abs() < 2e-7,
+                "{name}: fence vertex {g:?}, expected {w:?}"
+            );
+        }
+    }
+
     // Every frame on the swarm verified: nothing rejected either way.
     for c in [&sim.leader.companion, &sim.follower.companion] {
         let k = c.counters();

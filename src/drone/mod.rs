@@ -8,6 +8,7 @@
 //! adapter ([`crate::autopilot`]). Leaders replace failed members
 //! ([`replace`]); members succeed a failed leader ([`succession`]).
 
+pub mod fence;
 pub mod layers;
 pub mod replace;
 pub mod status;

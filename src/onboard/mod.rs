@@ -94,6 +94,10 @@ pub struct Companion {
     seq: u8,
     to_autopilot: VecDeque<(MavHeader, MavMessage)>,
     statuses: VecDeque<Status>,
+    /// Leaders' altitude, for the fence's ceiling.
+    leader_alt_m: f64,
+    /// The fence went to the autopilot (once its home was known).
+    fence_sent: bool,
 }
 
 impl Companion {
@@ -122,6 +126,8 @@ impl Companion {
             seq: 0,
             to_autopilot: VecDeque::new(),
             statuses: VecDeque::new(),
+            leader_alt_m: cfg.flight.leader_alt_m,
+            fence_sent: false,
         };
         c.sync_clock(now, stamp);
         Ok(c)
@@ -223,6 +229,26 @@ impl Companion {
         self.swarm.counters()
     }
 
+    /// Once the vehicle reported its home: upload the mission's fence
+    /// ([`crate::drone::fence`]) and enable it.
+    fn fence_once_home_is_known(&mut self, now: f64) {
+        if self.fence_sent {
+            return;
+        }
+        let Some(home) = self.adapter.state().home else {
+            return;
+        };
+        let sc = &self.instance.scenario;
+        let spec = crate::drone::fence::mission_fence(
+            &sc.origin,
+            sc.field_m,
+            sc.origin.to_local(home.lat, home.lon),
+            self.leader_alt_m,
+        );
+        self.adapter.upload_fence(&spec, now);
+        self.fence_sent = true;
+    }
+
     /// Timers, then vehicle events into the drone, intents into the
     /// adapter, and what they send.
     fn step(&mut self, now: f64) {
@@ -230,12 +256,18 @@ impl Companion {
         let sysid = self.sysid;
         self.adapter.handle_timeout(now);
         self.drone.handle_timeout(t);
+        self.fence_once_home_is_known(now);
         while let Some(ev) = self.adapter.poll_event() {
             tracing::debug!(sysid, ?ev, "vehicle event");
-            self.drone.handle_vehicle(&ev);
-            if matches!(ev, Event::Lost) {
-                tracing::warn!(sysid, "autopilot silent for 3 s");
+            match &ev {
+                Event::Lost => tracing::warn!(sysid, "autopilot silent for 3 s"),
+                Event::FenceUploaded => tracing::info!(sysid, "fence uploaded and enabled"),
+                Event::FenceFailed(e) => {
+                    tracing::warn!(sysid, error = %e, "the autopilot has no fence from this companion")
+                }
+                _ => {}
             }
+            self.drone.handle_vehicle(&ev);
         }
         while let Some(intent) = self.drone.poll_intent() {
             tracing::info!(sysid, ?intent, "intent");
