@@ -1,33 +1,33 @@
-//! The rectangular linear assignment solver of the centralized optimum:
-//! exact, and faster than a dense solver on the project's matrices, which
-//! are Euclidean distances where each row's optimum lies among its nearest
-//! columns.
+//! The rectangular linear assignment solver of the centralized optimum.
 //!
-//! 1. Keep, for each row, its `k` cheapest columns (a sparse graph); when
-//!    most columns must be used (`cols <= 2 rows`), also each column's `k/2`
-//!    cheapest rows. Rows whose cheapest column is free take it at once
-//!    (row reduction).
-//! 2. Solve the sparse problem by shortest augmenting paths (Dijkstra with
-//!    dual potentials, the method of Jonker-Volgenant and of scipy's
-//!    `linear_sum_assignment` after Crouse, IEEE T-AES 2016), which also
-//!    gives row duals `u` and column duals `v <= 0` (0 on unassigned columns).
-//! 3. Check the duals on the whole matrix: when every reduced cost
-//!    `c[i][j] - u[i] - v[j]` is non-negative the sparse optimum is the
-//!    optimum of the whole matrix (LP duality: the duals are feasible and
-//!    complementary slack). Otherwise add each row's violating columns and
-//!    solve again.
+//! Shortest augmenting paths with dual potentials on the whole matrix: the
+//! method of Jonker and Volgenant (Computing 38, 1987) and of scipy's
+//! `linear_sum_assignment` (Crouse, IEEE T-AES 2016), exact on every finite
+//! input, built so that the compiler vectorises its inner loops.
 //!
-//! A free row with no augmenting path in the sparse graph gets twice as many
-//! columns (square matrices: the free columns get twice as many rows), up
-//! to all of them, so the solver always ends with the optimum. On a square
-//! matrix the check's violating rows are freed and augmented again from the
-//! current duals instead of starting over.
-
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
-
-/// Columns kept per row at first.
-const FIRST_K: usize = 16;
+//! 1. Start. A square matrix gets Jonker-Volgenant's column reduction (each
+//!    column's dual is its least cost, and the row of that cost takes it)
+//!    and reduction transfer (a row holding a single such column passes its
+//!    slack to that column's dual). On a matrix with more columns than rows
+//!    the column duals stay 0, as the free columns' must at the optimum:
+//!    each row's dual is its least cost, and it takes that column when free
+//!    (row reduction). Augmenting row reduction was tried and dropped: on
+//!    the project's Euclidean matrices its bidding costs more than the
+//!    searches it saves.
+//! 2. Each free row then searches, by Dijkstra on reduced costs
+//!    `c[i][j] - u[i] - v[j] >= 0`, the nearest free column, and the duals
+//!    move so that the path's edges stay tight (scipy's update). A reached
+//!    row updates every open column's distance in one pass over its row of
+//!    the matrix, a loop of packed minima without branches; a scanned
+//!    column's dual is set to minus infinity for the rest of the search so
+//!    that the pass needs no mask. Among equally near columns a free one is
+//!    taken (scipy's rule: it ends the search on tied matrices).
+//! 3. The path is not recorded during the search (a branch per column);
+//!    afterwards each column on it finds the row, reached before it, that
+//!    gave its distance, with the same arithmetic.
+//!
+//! The finiteness check of the costs runs row by row inside the start's
+//! pass over the matrix, so a wide matrix is read once before the searches.
 
 /// Why the matrix cannot be solved.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -62,16 +62,13 @@ pub fn solve(rows: usize, cols: usize, cost: &[f64]) -> Result<Vec<(usize, usize
             len: cost.len(),
         });
     }
-    if let Some(i) = cost.iter().position(|c| !c.is_finite()) {
-        return Err(SolveError::NotFinite {
-            row: i / cols.max(1),
-            col: i % cols.max(1),
-        });
-    }
     if rows == 0 || cols == 0 {
         return Ok(Vec::new());
     }
     if rows > cols {
+        for (i, row) in cost.chunks_exact(cols).enumerate() {
+            finite(row, i)?;
+        }
         let mut t = vec![0.0; cost.len()];
         for i in 0..rows {
             for j in 0..cols {
@@ -85,270 +82,317 @@ pub fn solve(rows: usize, cols: usize, cost: &[f64]) -> Result<Vec<(usize, usize
         pairs.sort_unstable();
         return Ok(pairs);
     }
-    let m = Matrix { rows, cols, cost };
-    let mut adj: Vec<Vec<usize>> = (0..rows).map(|i| m.cheapest(i, FIRST_K)).collect();
-    if cols <= 2 * rows {
-        // Most columns must be used: give each its cheapest rows too, so a
-        // column that is no row's near neighbour is still reachable.
-        m.add_cheapest_rows(&mut adj, FIRST_K / 2);
-    }
-    let mut warm = None;
-    loop {
-        let mut sol = sparse(&m, &mut adj, warm.take());
-        let mut violating = Vec::new();
-        for (i, a) in adj.iter_mut().enumerate() {
-            let row = &cost[i * cols..(i + 1) * cols];
-            let ui = sol.u[i];
-            let tol = 1e-9 * (1.0 + ui.abs());
-            let before = a.len();
-            a.extend((0..cols).filter(|&j| row[j] - ui - sol.v[j] < -tol));
-            if a.len() > before {
-                a.sort_unstable();
-                a.dedup();
-                violating.push(i);
-            }
-        }
-        if violating.is_empty() {
-            return Ok(sol.col4row.into_iter().enumerate().collect());
-        }
-        if rows == cols {
-            // Square: free the violating rows, lower their duals until their
-            // edges are feasible, and augment only them again (no column
-            // dual has a sign to keep).
-            for &i in &violating {
-                let j = std::mem::replace(&mut sol.col4row[i], NONE);
-                sol.row4col[j] = NONE;
-                sol.u[i] = adj[i]
-                    .iter()
-                    .map(|&j| cost[i * cols + j] - sol.v[j])
-                    .fold(f64::INFINITY, f64::min);
-            }
-            warm = Some(sol);
+    let mut s = if rows == cols {
+        Search::column_reduced(rows, cost)?
+    } else {
+        Search::row_reduced(rows, cols, cost)?
+    };
+    for i in 0..rows {
+        if s.col4row[i] == NONE {
+            s.augment(i);
         }
     }
-}
-
-struct Matrix<'a> {
-    rows: usize,
-    cols: usize,
-    cost: &'a [f64],
-}
-
-impl Matrix<'_> {
-    fn at(&self, i: usize, j: usize) -> f64 {
-        self.cost[i * self.cols + j]
-    }
-
-    /// The `k` cheapest rows of column `j`.
-    fn cheapest_rows(&self, j: usize, k: usize) -> Vec<usize> {
-        let mut best: BinaryHeap<(Key, usize)> = BinaryHeap::with_capacity(k + 1);
-        for i in 0..self.rows {
-            let c = self.at(i, j);
-            if best.len() < k {
-                best.push((Key(c), i));
-            } else if best.peek().is_some_and(|(w, wi)| (c, i) < (w.0, *wi)) {
-                best.pop();
-                best.push((Key(c), i));
-            }
-        }
-        best.into_iter().map(|(_, i)| i).collect()
-    }
-
-    /// Add to `adj` the `k` cheapest rows of every column.
-    fn add_cheapest_rows(&self, adj: &mut [Vec<usize>], k: usize) {
-        for j in 0..self.cols {
-            for i in self.cheapest_rows(j, k) {
-                adj[i].push(j);
-            }
-        }
-        for a in adj.iter_mut() {
-            a.sort_unstable();
-            a.dedup();
-        }
-    }
-
-    /// The `k` cheapest columns of row `i` (ties: lower column first).
-    fn cheapest(&self, i: usize, k: usize) -> Vec<usize> {
-        let row = &self.cost[i * self.cols..(i + 1) * self.cols];
-        if k >= self.cols {
-            return (0..self.cols).collect();
-        }
-        // A bounded max-heap of the best so far: one comparison per column
-        // once it is full.
-        let mut best: BinaryHeap<(Key, usize)> = BinaryHeap::with_capacity(k + 1);
-        for (j, &c) in row.iter().enumerate() {
-            if best.len() < k {
-                best.push((Key(c), j));
-            } else if best.peek().is_some_and(|(w, wj)| (c, j) < (w.0, *wj)) {
-                best.pop();
-                best.push((Key(c), j));
-            }
-        }
-        let mut v: Vec<usize> = best.into_iter().map(|(_, j)| j).collect();
-        v.sort_unstable();
-        v
-    }
-}
-
-/// A float ordered by `total_cmp`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Key(f64);
-
-impl Eq for Key {}
-
-impl PartialOrd for Key {
-    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(o))
-    }
-}
-
-impl Ord for Key {
-    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-        self.0.total_cmp(&o.0)
-    }
-}
-
-struct Solution {
-    col4row: Vec<usize>,
-    row4col: Vec<usize>,
-    u: Vec<f64>,
-    v: Vec<f64>,
+    Ok(s.col4row.into_iter().enumerate().collect())
 }
 
 const NONE: usize = usize::MAX;
 
-/// Shortest augmenting paths on the sparse graph `adj`. A free row with no
-/// augmenting path gets twice its columns (all at most, which always have
-/// one) and a row dual low enough that its new reduced costs are
-/// non-negative, and is tried again: the other rows' work stands.
-fn sparse(m: &Matrix<'_>, adj: &mut [Vec<usize>], warm: Option<Solution>) -> Solution {
-    let (nr, nc) = (m.rows, m.cols);
-    let (mut u, mut v, mut col4row, mut row4col) = match warm {
-        Some(w) => (w.u, w.v, w.col4row, w.row4col),
-        None => (vec![0.0; nr], vec![0.0; nc], vec![NONE; nr], vec![NONE; nc]),
-    };
-    let cold = col4row.iter().all(|c| *c == NONE);
-    let mut shortest = vec![f64::INFINITY; nc];
-    let mut path = vec![NONE; nc];
-    let mut done = vec![false; nc];
-    let mut reached: Vec<usize> = Vec::new();
-    let mut scanned: Vec<usize> = Vec::new();
-    let mut visited_rows: Vec<usize> = Vec::new();
-    let mut heap: BinaryHeap<Reverse<(Key, usize)>> = BinaryHeap::new();
-    // Row reduction: each row's dual is its cheapest cost, and a row whose
-    // cheapest column is still free takes it (a tight edge). Only the other
-    // rows need a search.
-    for i in (0..nr).filter(|_| cold) {
-        let (mut best, mut at) = (f64::INFINITY, NONE);
-        for &j in &adj[i] {
-            if m.at(i, j) < best {
-                (best, at) = (m.at(i, j), j);
-            }
-        }
-        u[i] = best;
-        if at != NONE && row4col[at] == NONE {
-            row4col[at] = i;
-            col4row[i] = at;
+/// Columns per step of the vectorised loops.
+const LANES: usize = 8;
+
+/// `Err` naming the first non-finite cost of row `i`.
+fn finite(row: &[f64], i: usize) -> Result<(), SolveError> {
+    // `c * 0` is 0 for a finite cost and NaN otherwise; the sum is NaN when
+    // any cost is not finite.
+    let mut acc = [0.0; LANES];
+    let mut chunks = row.chunks_exact(LANES);
+    for ch in &mut chunks {
+        for l in 0..LANES {
+            acc[l] += ch[l] * 0.0;
         }
     }
-    let free: Vec<usize> = (0..nr).filter(|i| col4row[*i] == NONE).collect();
-    let mut col_k = FIRST_K / 2;
-    let mut next = 0;
-    while next < free.len() {
-        let cur = free[next];
-        for &j in &reached {
-            shortest[j] = f64::INFINITY;
-            path[j] = NONE;
-            done[j] = false;
+    let tail: f64 = chunks.remainder().iter().map(|c| c * 0.0).sum();
+    if (acc.iter().sum::<f64>() + tail).is_nan() {
+        let col = row.iter().position(|c| !c.is_finite()).unwrap_or(0);
+        return Err(SolveError::NotFinite { row: i, col });
+    }
+    Ok(())
+}
+
+/// The partial assignment, the duals, and one search's scratch, kept
+/// between searches.
+struct Search<'a> {
+    cols: usize,
+    cost: &'a [f64],
+    u: Vec<f64>,
+    v: Vec<f64>,
+    col4row: Vec<usize>,
+    row4col: Vec<usize>,
+    /// Distance of each open column in the current search (infinite once
+    /// scanned).
+    shortest: Vec<f64>,
+    /// `v`, with minus infinity on the columns the search has scanned.
+    open_v: Vec<f64>,
+    /// Scanned columns and their distances, in order.
+    scanned: Vec<(usize, f64)>,
+    /// Reached rows and their distances, in order: row `k > 0` was reached
+    /// through the column scanned `k - 1`-th.
+    visited: Vec<(usize, f64)>,
+}
+
+impl<'a> Search<'a> {
+    fn new(rows: usize, cols: usize, cost: &'a [f64], u: Vec<f64>, v: Vec<f64>) -> Self {
+        Search {
+            cols,
+            cost,
+            u,
+            open_v: v.clone(),
+            v,
+            col4row: vec![NONE; rows],
+            row4col: vec![NONE; cols],
+            shortest: vec![f64::INFINITY; cols],
+            scanned: Vec::new(),
+            visited: Vec::new(),
         }
-        reached.clear();
-        scanned.clear();
-        visited_rows.clear();
-        heap.clear();
-        let mut i = cur;
-        let mut min_val = 0.0;
-        let sink = 'search: loop {
-            visited_rows.push(i);
-            for &j in &adj[i] {
-                if done[j] {
-                    continue;
-                }
-                let r = min_val + m.at(i, j) - u[i] - v[j];
-                if r < shortest[j] {
-                    if shortest[j] == f64::INFINITY {
-                        reached.push(j);
-                    }
-                    shortest[j] = r;
-                    path[j] = i;
-                    heap.push(Reverse((Key(r), j)));
+    }
+
+    fn row(&self, i: usize) -> &'a [f64] {
+        &self.cost[i * self.cols..(i + 1) * self.cols]
+    }
+
+    fn assign(&mut self, i: usize, j: usize) {
+        self.col4row[i] = j;
+        self.row4col[j] = i;
+    }
+
+    /// Row reduction (more columns than rows): `v = 0`, each row's dual its
+    /// least cost, and its first least column taken when free.
+    fn row_reduced(rows: usize, cols: usize, cost: &'a [f64]) -> Result<Self, SolveError> {
+        let mut u = vec![0.0; rows];
+        let mut least = vec![0; rows];
+        for (i, row) in cost.chunks_exact(cols).enumerate() {
+            finite(row, i)?;
+            u[i] = min(row);
+            least[i] = first(row, u[i]);
+        }
+        let mut s = Search::new(rows, cols, cost, u, vec![0.0; cols]);
+        for (i, j) in least.into_iter().enumerate() {
+            if s.row4col[j] == NONE {
+                s.assign(i, j);
+            }
+        }
+        Ok(s)
+    }
+
+    /// Jonker-Volgenant's column reduction and reduction transfer (square).
+    fn column_reduced(n: usize, cost: &'a [f64]) -> Result<Self, SolveError> {
+        let mut v = vec![f64::INFINITY; n];
+        let mut arg = vec![0; n];
+        for (i, row) in cost.chunks_exact(n).enumerate() {
+            finite(row, i)?;
+            for ((vj, aj), &c) in v.iter_mut().zip(arg.iter_mut()).zip(row) {
+                if c < *vj {
+                    *vj = c;
+                    *aj = i;
                 }
             }
-            let j = loop {
-                let Some(Reverse((Key(r), j))) = heap.pop() else {
-                    break 'search NONE;
-                };
-                if !done[j] && r == shortest[j] {
-                    break j;
-                }
-            };
-            min_val = shortest[j];
-            done[j] = true;
-            scanned.push(j);
-            if row4col[j] == NONE {
-                break j;
+        }
+        let mut s = Search::new(n, n, cost, vec![0.0; n], v);
+        // Each column goes to its least row; a row that gets several keeps
+        // the one of least dual (Jonker-Volgenant scan them last to first).
+        let mut matches = vec![0u32; n];
+        for j in (0..n).rev() {
+            let i = arg[j];
+            matches[i] += 1;
+            if matches[i] == 1 {
+                s.assign(i, j);
+            } else if s.v[j] < s.v[s.col4row[i]] {
+                s.row4col[s.col4row[i]] = NONE;
+                s.assign(i, j);
             }
-            i = row4col[j];
-        };
-        if sink == NONE {
-            if nr == nc {
-                // Square: every column ends assigned, so a free column's
-                // dual may drop. Give the free columns their cheapest rows
-                // (twice as many each time) and lower their duals until
-                // those edges are feasible.
-                col_k = (col_k * 2).min(nr);
-                for j in (0..nc).filter(|j| row4col[*j] == NONE) {
-                    for i in m.cheapest_rows(j, col_k) {
-                        if !adj[i].contains(&j) {
-                            adj[i].push(j);
-                        }
-                        v[j] = v[j].min(m.at(i, j) - u[i]);
-                    }
-                }
-            } else {
-                let k = (adj[cur].len() * 2).min(nc);
-                adj[cur] = m.cheapest(cur, k);
-                u[cur] = adj[cur]
-                    .iter()
-                    .map(|&j| m.at(cur, j) - v[j])
-                    .fold(f64::INFINITY, f64::min);
+        }
+        // Reduction transfer: a row with a single column lowers that
+        // column's dual by its least reduced cost elsewhere.
+        for i in (0..n).filter(|&i| matches[i] == 1) {
+            let j1 = s.col4row[i];
+            let slack = s
+                .row(i)
+                .iter()
+                .zip(&s.v)
+                .enumerate()
+                .filter(|(j, _)| *j != j1)
+                .map(|(_, (c, vj))| c - vj)
+                .fold(f64::INFINITY, f64::min);
+            if slack.is_finite() {
+                s.v[j1] -= slack;
             }
-            continue;
         }
-        u[cur] += min_val;
-        for &r in &visited_rows[1..] {
-            u[r] += min_val - shortest[col4row[r]];
+        // Tight on every assigned edge; a free row's reduced costs are
+        // non-negative with u = 0 (v is at most each column's least cost).
+        for i in 0..n {
+            let j = s.col4row[i];
+            if j != NONE {
+                s.u[i] = cost[i * n + j] - s.v[j];
+            }
         }
-        for &j in &scanned {
-            v[j] -= min_val - shortest[j];
-        }
-        let mut j = sink;
+        s.open_v.copy_from_slice(&s.v);
+        Ok(s)
+    }
+
+    /// One shortest augmenting path from the free row `cur`, the dual
+    /// update and the flip of the path.
+    fn augment(&mut self, cur: usize) {
+        self.shortest.fill(f64::INFINITY);
+        self.scanned.clear();
+        self.visited.clear();
+        let (mut i, mut d) = (cur, 0.0);
         loop {
-            let i = path[j];
-            row4col[j] = i;
-            let prev = std::mem::replace(&mut col4row[i], j);
-            if i == cur {
+            self.visited.push((i, d));
+            let base = d - self.u[i];
+            let row = &self.cost[i * self.cols..(i + 1) * self.cols];
+            d = relax(&mut self.shortest, row, &self.open_v, base);
+            let j = pick(&self.shortest, d, &self.row4col);
+            self.scanned.push((j, d));
+            self.shortest[j] = f64::INFINITY;
+            self.open_v[j] = f64::NEG_INFINITY;
+            match self.row4col[j] {
+                NONE => break,
+                next => i = next,
+            }
+        }
+        // Back from the sink, before the duals move: the predecessor of the
+        // column scanned t-th is a row reached at or before step t through
+        // which its distance is least (the same sum `relax` formed).
+        let mut t = self.scanned.len() - 1;
+        loop {
+            let j = self.scanned[t].0;
+            let mut best = (f64::INFINITY, 0);
+            for (k, &(r, dr)) in self.visited[..=t].iter().enumerate() {
+                let x = (dr - self.u[r]) + (self.cost[r * self.cols + j] - self.v[j]);
+                if x < best.0 {
+                    best = (x, k);
+                }
+            }
+            self.assign(self.visited[best.1].0, j);
+            if best.1 == 0 {
                 break;
             }
-            j = prev;
+            t = best.1 - 1;
         }
-        next += 1;
+        self.u[cur] += d;
+        for &(r, dr) in &self.visited[1..] {
+            self.u[r] += d - dr;
+        }
+        for &(j, dj) in &self.scanned {
+            self.v[j] -= d - dj;
+            self.open_v[j] = self.v[j];
+        }
     }
-    Solution {
-        col4row,
-        row4col,
-        u,
-        v,
+}
+
+/// `shortest[j] = min(shortest[j], base + (row[j] - open_v[j]))` for every
+/// column; returns the least `shortest`. Columns with `open_v` minus
+/// infinity stay infinite.
+fn relax(shortest: &mut [f64], row: &[f64], open_v: &[f64], base: f64) -> f64 {
+    let mut lo = [f64::INFINITY; LANES];
+    let mut s = shortest.chunks_exact_mut(LANES);
+    let mut c = row.chunks_exact(LANES);
+    let mut w = open_v.chunks_exact(LANES);
+    for ((s, c), w) in (&mut s).zip(&mut c).zip(&mut w) {
+        for l in 0..LANES {
+            let r = base + (c[l] - w[l]);
+            s[l] = if r < s[l] { r } else { s[l] };
+            lo[l] = if s[l] < lo[l] { s[l] } else { lo[l] };
+        }
     }
+    let mut best = lo
+        .iter()
+        .fold(f64::INFINITY, |a, &b| if b < a { b } else { a });
+    let rest = s
+        .into_remainder()
+        .iter_mut()
+        .zip(c.remainder())
+        .zip(w.remainder());
+    for ((s, c), w) in rest {
+        let r = base + (c - w);
+        if r < *s {
+            *s = r;
+        }
+        if *s < best {
+            best = *s;
+        }
+    }
+    best
+}
+
+/// A column whose `shortest` is `best` (the least of them): the first free
+/// one if any, else the first.
+fn pick(shortest: &[f64], best: f64, row4col: &[usize]) -> usize {
+    let mut found = NONE;
+    let mut check = |j: usize| {
+        if shortest[j] == best {
+            if row4col[j] == NONE {
+                return Some(j);
+            }
+            if found == NONE {
+                found = j;
+            }
+        }
+        None
+    };
+    let chunks = shortest.chunks_exact(LANES);
+    let m = shortest.len() - chunks.remainder().len();
+    for (k, ch) in chunks.enumerate() {
+        // The chunk's least by a tree of packed minima: no branch per column.
+        if min8(ch) <= best {
+            for j in k * LANES..(k + 1) * LANES {
+                if let Some(j) = check(j) {
+                    return j;
+                }
+            }
+        }
+    }
+    for j in m..shortest.len() {
+        if let Some(j) = check(j) {
+            return j;
+        }
+    }
+    found
+}
+
+fn min8(ch: &[f64]) -> f64 {
+    let m = |a: f64, b: f64| if b < a { b } else { a };
+    m(
+        m(m(ch[0], ch[1]), m(ch[2], ch[3])),
+        m(m(ch[4], ch[5]), m(ch[6], ch[7])),
+    )
+}
+
+/// The least of `row` (finite, not empty).
+fn min(row: &[f64]) -> f64 {
+    let mut lo = [f64::INFINITY; LANES];
+    let chunks = row.chunks_exact(LANES);
+    let rest = chunks.remainder();
+    for ch in chunks {
+        for l in 0..LANES {
+            lo[l] = if ch[l] < lo[l] { ch[l] } else { lo[l] };
+        }
+    }
+    lo.iter()
+        .chain(rest)
+        .fold(f64::INFINITY, |a, &b| if b < a { b } else { a })
+}
+
+/// The first column of `row` that costs `x` (which one does).
+fn first(row: &[f64], x: f64) -> usize {
+    let chunks = row.chunks_exact(LANES);
+    let m = row.len() - chunks.remainder().len();
+    for (k, ch) in chunks.enumerate() {
+        if min8(ch) <= x {
+            return k * LANES + ch.iter().position(|c| *c == x).unwrap_or(0);
+        }
+    }
+    m + row[m..].iter().position(|c| *c == x).unwrap_or(0)
 }
 
 #[cfg(test)]
@@ -359,62 +403,84 @@ mod tests {
         pairs.iter().map(|(i, j)| cost[i * cols + j]).sum()
     }
 
-    #[test]
-    fn agrees_with_the_dense_solver_on_awkward_matrices() {
-        let mut seed = 7u64;
-        let mut next = || {
+    fn lcg(seed: u64) -> impl FnMut() -> f64 {
+        let mut seed = seed;
+        move || {
             seed = seed
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
             (seed >> 33) as f64 / (1u64 << 31) as f64
-        };
+        }
+    }
+
+    /// The solver's pairs are a valid assignment of the dense optimum.
+    fn check(rows: usize, cols: usize, cost: &[f64]) {
+        let got = solve(rows, cols, cost).unwrap();
+        assert_eq!(got.len(), rows.min(cols));
+        let best = lsap::get_assigned_cost(rows, cols, &cost.to_vec(), false).unwrap();
+        let t = total(cost, cols, &got);
+        assert!(
+            (t - best).abs() <= 1e-9 * (1.0 + best.abs()),
+            "{rows}x{cols}: {t} vs {best}"
+        );
+        let mut r: Vec<usize> = got.iter().map(|p| p.0).collect();
+        let mut c: Vec<usize> = got.iter().map(|p| p.1).collect();
+        assert!(r.windows(2).all(|w| w[0] < w[1]), "sorted by row");
+        r.dedup();
+        c.sort_unstable();
+        c.dedup();
+        assert_eq!((r.len(), c.len()), (got.len(), got.len()));
+        assert!(r.iter().all(|&i| i < rows) && c.iter().all(|&j| j < cols));
+    }
+
+    #[test]
+    fn agrees_with_the_dense_solver_on_awkward_matrices() {
+        let mut next = lcg(7);
         for (rows, cols) in [
             (1, 1),
+            (1, 9),
             (3, 3),
             (5, 40),
             (40, 5),
             (30, 30),
+            (17, 17),
             (20, 200),
             (64, 64),
+            (63, 65),
         ] {
-            for ties in [false, true] {
+            for kind in 0..4 {
                 let cost: Vec<f64> = (0..rows * cols)
                     .map(|_| {
                         let x = next();
-                        if ties {
-                            (x * 4.0).floor()
-                        } else {
-                            x * 1000.0
+                        match kind {
+                            0 => x * 1000.0,
+                            1 => (x * 4.0).floor(),
+                            // Negative costs.
+                            2 => x * 1000.0 - 700.0,
+                            // All equal.
+                            _ => 5.0,
                         }
                     })
                     .collect();
-                let got = solve(rows, cols, &cost).unwrap();
-                assert_eq!(got.len(), rows.min(cols));
-                let best = lsap::get_assigned_cost(rows, cols, &cost, false).unwrap();
-                let t = total(&cost, cols, &got);
-                assert!((t - best).abs() < 1e-6, "{rows}x{cols}: {t} vs {best}");
-                let mut r: Vec<usize> = got.iter().map(|p| p.0).collect();
-                let mut c: Vec<usize> = got.iter().map(|p| p.1).collect();
-                r.dedup();
-                c.sort_unstable();
-                c.dedup();
-                assert_eq!((r.len(), c.len()), (got.len(), got.len()));
+                check(rows, cols, &cost);
             }
         }
     }
 
     #[test]
     fn agrees_with_the_dense_solver_on_clustered_euclidean_matrices() {
-        // Places in tight groups of 5, followers spread out: the shape that
-        // needs the dual check and the square warm start.
-        let mut seed = 11u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 33) as f64 / (1u64 << 31) as f64
-        };
-        for (groups, cols) in [(40, 200), (40, 300), (60, 300), (20, 100)] {
+        // Places in tight groups of 5, followers spread out: the shape of
+        // the centralized matrix, square and wide, some with padding columns
+        // of one large cost (places left empty).
+        let mut next = lcg(11);
+        for (groups, cols, padding) in [
+            (40, 200, 0),
+            (40, 300, 0),
+            (60, 300, 0),
+            (20, 100, 0),
+            (40, 200, 60),
+            (30, 151, 0),
+        ] {
             let rows = groups * 5;
             let centres: Vec<(f64, f64)> = (0..groups).map(|_| (next(), next())).collect();
             let places: Vec<(f64, f64)> = (0..rows)
@@ -427,18 +493,16 @@ mod tests {
             let cost: Vec<f64> = places
                 .iter()
                 .flat_map(|p| {
-                    followers
-                        .iter()
-                        .map(move |f| ((p.0 - f.0).powi(2) + (p.1 - f.1).powi(2)).sqrt())
+                    followers.iter().enumerate().map(move |(j, f)| {
+                        if j >= cols - padding {
+                            1e6
+                        } else {
+                            ((p.0 - f.0).powi(2) + (p.1 - f.1).powi(2)).sqrt()
+                        }
+                    })
                 })
                 .collect();
-            let got = solve(rows, cols, &cost).unwrap();
-            let best = lsap::get_assigned_cost(rows, cols, &cost, false).unwrap();
-            let t = total(&cost, cols, &got);
-            assert!(
-                (t - best).abs() < 1e-9 * best,
-                "{rows}x{cols}: {t} vs {best}"
-            );
+            check(rows, cols, &cost);
         }
     }
 
@@ -448,6 +512,24 @@ mod tests {
         assert_eq!(
             solve(1, 2, &[1.0, f64::NAN]),
             Err(SolveError::NotFinite { row: 0, col: 1 })
+        );
+        let mut big = vec![1.0; 3 * 20];
+        big[2 * 20 + 13] = f64::INFINITY;
+        for (rows, cols) in [(3, 20), (20, 3)] {
+            assert_eq!(
+                solve(rows, cols, &big),
+                Err(SolveError::NotFinite {
+                    row: 53 / cols,
+                    col: 53 % cols
+                }),
+                "{rows}x{cols}"
+            );
+        }
+        let mut square = vec![0.5; 16 * 16];
+        square[5 * 16 + 9] = f64::NEG_INFINITY;
+        assert_eq!(
+            solve(16, 16, &square),
+            Err(SolveError::NotFinite { row: 5, col: 9 })
         );
         assert_eq!(solve(0, 3, &[]), Ok(vec![]));
     }
