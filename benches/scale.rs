@@ -1,6 +1,6 @@
 //! Scale figures of the coalition engine (plain timings, one run each):
-//! the centralized solver at 1,000 places x 1,000 followers and 1,000 places
-//! x 10,000 followers with Euclidean costs, the global method and the
+//! the centralized solver at 1,000 places x 1,000 followers, 1,000 places
+//! x 10,000 followers and 1,000 places x 700 followers with Euclidean costs, the global method and the
 //! auction at N = 1,000, C = 100, S = 5, and 100 scenarios of paper_fig4.
 //!
 //! `cargo bench --bench scale` prints the figures and writes the solver's
@@ -85,9 +85,12 @@ fn main() -> std::io::Result<()> {
         .join("scale");
     std::fs::create_dir_all(&dir)?;
     let mut report = Vec::new();
+    // The last case has fewer followers than places: the matrix is square
+    // with 300 padding columns of one cost (a place left empty), many ties.
     for (name, c, s, n) in [
         ("lsap_1000x1000", 200, 5, 1_000),
         ("lsap_1000x10000", 200, 5, 10_000),
+        ("lsap_1000x700_padded", 200, 5, 700),
     ] {
         let inst = synthetic(c, s, n, 7);
         let (rows, cols, cost, _) = centralized::lsap_matrix(&inst);

@@ -26,6 +26,12 @@
 //!    afterwards each column on it finds the row, reached before it, that
 //!    gave its distance, with the same arithmetic.
 //!
+//! A square matrix with columns of one cost in every row (the centralized
+//! matrix pads with such columns when followers are fewer than places) is
+//! first cut to its other columns, each given a row (fewer columns than
+//! rows: solved transposed); the rows left over take the constant columns,
+//! which cost the same whichever rows take them.
+//!
 //! The finiteness check of the costs runs row by row inside the start's
 //! pass over the matrix, so a wide matrix is read once before the searches.
 
@@ -82,6 +88,11 @@ pub fn solve(rows: usize, cols: usize, cost: &[f64]) -> Result<Vec<(usize, usize
         pairs.sort_unstable();
         return Ok(pairs);
     }
+    if rows == cols {
+        if let Some(pairs) = without_constant_columns(rows, cost)? {
+            return Ok(pairs);
+        }
+    }
     let mut s = if rows == cols {
         Search::column_reduced(rows, cost)?
     } else {
@@ -93,6 +104,50 @@ pub fn solve(rows: usize, cols: usize, cost: &[f64]) -> Result<Vec<(usize, usize
         }
     }
     Ok(s.col4row.into_iter().enumerate().collect())
+}
+
+/// A square matrix's columns of one cost in every row (the centralized
+/// matrix's padding when followers are fewer than places) cost the same
+/// whichever rows take them: the optimum is that of the other columns, each
+/// given its own row, with the rows left over on them. `None` when no column
+/// is constant.
+fn without_constant_columns(
+    n: usize,
+    cost: &[f64],
+) -> Result<Option<Vec<(usize, usize)>>, SolveError> {
+    let first = &cost[..n];
+    let mut same = vec![true; n];
+    for (i, row) in cost.chunks_exact(n).enumerate().skip(1) {
+        for ((s, a), b) in same.iter_mut().zip(row).zip(first) {
+            *s &= a == b;
+        }
+        if i % LANES == 0 && !same.contains(&true) {
+            return Ok(None);
+        }
+    }
+    let keep: Vec<usize> = (0..n).filter(|&j| !same[j]).collect();
+    if keep.len() == n {
+        return Ok(None);
+    }
+    for (i, row) in cost.chunks_exact(n).enumerate() {
+        finite(row, i)?;
+    }
+    let sub: Vec<f64> = cost
+        .chunks_exact(n)
+        .flat_map(|row| keep.iter().map(|&j| row[j]))
+        .collect();
+    let mut pairs: Vec<(usize, usize)> = solve(n, keep.len(), &sub)?
+        .into_iter()
+        .map(|(i, j)| (i, keep[j]))
+        .collect();
+    let mut taken = vec![false; n];
+    for &(i, _) in &pairs {
+        taken[i] = true;
+    }
+    let spare = (0..n).filter(|&j| same[j]);
+    pairs.extend((0..n).filter(|&i| !taken[i]).zip(spare));
+    pairs.sort_unstable();
+    Ok(Some(pairs))
 }
 
 const NONE: usize = usize::MAX;
@@ -470,8 +525,8 @@ mod tests {
     #[test]
     fn agrees_with_the_dense_solver_on_clustered_euclidean_matrices() {
         // Places in tight groups of 5, followers spread out: the shape of
-        // the centralized matrix, square and wide, some with padding columns
-        // of one large cost (places left empty).
+        // the centralized matrix, square and wide, one square with padding
+        // columns of one large cost each (places left empty).
         let mut next = lcg(11);
         for (groups, cols, padding) in [
             (40, 200, 0),
@@ -495,7 +550,7 @@ mod tests {
                 .flat_map(|p| {
                     followers.iter().enumerate().map(move |(j, f)| {
                         if j >= cols - padding {
-                            1e6
+                            1e6 + j as f64
                         } else {
                             ((p.0 - f.0).powi(2) + (p.1 - f.1).powi(2)).sqrt()
                         }
