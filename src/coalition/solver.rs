@@ -22,9 +22,9 @@
 //!    column's dual is set to minus infinity for the rest of the search so
 //!    that the pass needs no mask. Among equally near columns a free one is
 //!    taken (scipy's rule: it ends the search on tied matrices).
-//! 3. The path is not recorded during the search (a branch per column);
-//!    afterwards each column on it finds the row, reached before it, that
-//!    gave its distance, with the same arithmetic.
+//! 3. The path is not recorded during the search (that would put a branch
+//!    in the pass); afterwards each column on it finds the row, reached
+//!    before it, that gave its distance, with the same arithmetic.
 //!
 //! A square matrix with columns of one cost in every row (the centralized
 //! matrix pads with such columns when followers are fewer than places) is
@@ -88,12 +88,10 @@ pub fn solve(rows: usize, cols: usize, cost: &[f64]) -> Result<Vec<(usize, usize
         pairs.sort_unstable();
         return Ok(pairs);
     }
-    if rows == cols {
+    let mut s = if rows == cols {
         if let Some(pairs) = without_constant_columns(rows, cost)? {
             return Ok(pairs);
         }
-    }
-    let mut s = if rows == cols {
         Search::column_reduced(rows, cost)?
     } else {
         Search::row_reduced(rows, cols, cost)?
