@@ -5,7 +5,7 @@
 //! places filled, then the best resource value, then least total distance.
 //! Without extra resources the problem is a rectangular linear assignment
 //! (places x followers, an infeasible pair priced as "left empty") solved
-//! exactly by the project's sparse shortest-augmenting-path solver
+//! exactly by the project's dense shortest-augmenting-path solver
 //! ([`super::solver`]). With extra resources the value
 //! is not separable per place and an exact MILP (good_lp + microlp) is solved
 //! in lexicographic stages. Neither enumerates.

@@ -7,7 +7,8 @@
 //! - [`instance`]: one allocation problem (coalitions, places, followers).
 //! - [`assignment`]: a result, its checks and its figures.
 //! - [`centralized`]: the exact optimum (assignment solver, MILP).
-//! - [`solver`]: the sparse, dual-checked linear assignment solver.
+//! - [`solver`]: the linear assignment solver (dense shortest augmenting
+//!   paths with a Jonker-Volgenant start).
 //! - [`protocol`]: the distributed methods as sans-IO state machines and the
 //!   deterministic network that drives them.
 
