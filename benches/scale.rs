@@ -18,7 +18,7 @@ use firewatch::coalition::protocol::run::{run, Distributed, RunConfig};
 use firewatch::coalition::protocol::{Time, Timing};
 use firewatch::coalition::value::Requirement;
 use firewatch::coalition::{centralized, solver, Instance};
-use firewatch::model::mission::{ProtocolSection, Uniform};
+use firewatch::model::mission::ProtocolSection;
 use firewatch::model::{Follower, GeoOrigin, Identity, Mission, Vec2};
 use rand::{RngExt, SeedableRng};
 
@@ -125,15 +125,7 @@ fn main() -> std::io::Result<()> {
 
     let inst = synthetic(100, 5, 1_000, 11);
     let cfg = RunConfig {
-        link: LinkModel {
-            latency_ms: Uniform {
-                min: 5.0,
-                max: 20.0,
-            },
-            loss: 0.0,
-            duplicate: 0.0,
-            range_m: None,
-        },
+        link: LinkModel::default(),
         timing: Timing::from_section(&ProtocolSection::default()),
         seed: 3,
         limit: Time::from_secs(36_000.0),

@@ -20,8 +20,13 @@
 //! - [`coalition`]: leader placement, sectors, requirements and the coalition
 //!   value `v(C)`, the allocation problem, the exact centralized optimum, and the
 //!   two distributed methods (`paper`, `auction`) as sans-IO state machines
-//!   driven by a deterministic in-process network
+//!   driven over the [`medium`] in virtual time
 //!   ([`coalition::protocol::network`]).
+//! - [`medium`]: the swarm's radio medium, pure and generic over the frame:
+//!   range, loss per receiver (independent or in Gilbert-Elliott bursts),
+//!   latency, duplication, order per sender-receiver pair, and a shared
+//!   channel at the radio's bit rate on which frames queue; used by the
+//!   negotiation harness and by the runner's tokio medium.
 //! - [`link`]: MAVLink links: the incremental deframer that turns a byte
 //!   stream into frames and counts what is not one, the generated swarm
 //!   dialect, the codec between negotiation messages and swarm frames, and
@@ -36,8 +41,8 @@
 //!   intents that follow from it, member replacement, leader succession.
 //! - [`companion`]: the onboard program's tokio driver: autopilot link and
 //!   signed swarm link.
-//! - [`fleet`]: `firewatch run`: emulated fleet, radio medium and companions
-//!   on loopback, the coverage tracker, tlogs and the report.
+//! - [`fleet`]: `firewatch run`: emulated fleet, the tokio driver of the
+//!   [`medium`] and companions on loopback, the coverage tracker, tlogs and the report.
 //! - [`emulate`]: its IO shell: tokio tasks serving each vehicle on the ports
 //!   SITL uses.
 //! - [`report`]: pictures (PNG and SVG), GeoJSON and JSON results.
@@ -57,6 +62,7 @@ pub mod emulate;
 pub mod emulator;
 pub mod fleet;
 pub mod link;
+pub mod medium;
 pub mod model;
 pub mod report;
 pub mod shutdown;

@@ -7,7 +7,8 @@ use firewatch::coalition::protocol::run::{run, Distributed, RunConfig};
 use firewatch::coalition::protocol::{Time, Timing};
 use firewatch::coalition::value::{Requirement, Score};
 use firewatch::coalition::{centralized, Assigned, Assignment, Instance};
-use firewatch::model::mission::{ProtocolSection, Uniform};
+use firewatch::medium::GilbertElliott;
+use firewatch::model::mission::ProtocolSection;
 use firewatch::model::{Follower, GeoOrigin, Identity, Vec2};
 use proptest::prelude::*;
 use rand::{RngExt, SeedableRng};
@@ -157,13 +158,9 @@ fn greedy(inst: &Instance) -> Assignment {
 fn options(loss: f64) -> EvalOptions {
     EvalOptions {
         link: LinkModel {
-            latency_ms: Uniform {
-                min: 5.0,
-                max: 20.0,
-            },
-            loss,
+            loss: GilbertElliott::independent(loss),
             duplicate: 0.1,
-            range_m: None,
+            ..LinkModel::default()
         },
         timing: Timing::from_section(&ProtocolSection::default()),
         verify: true,

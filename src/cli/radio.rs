@@ -1,8 +1,9 @@
 //! `firewatch radio`: the swarm's radio medium as a process of its own, for
 //! companions that run as separate processes (on one machine or several):
-//! each companion points `--swarm udpout:` at it. The mission gives the
-//! loss, duplication, latency and radio range; positions come from the
-//! companions' FW_STATUS.
+//! each companion points `--swarm udpout:` at it. The mission's `[network]`
+//! gives the medium (src/medium: loss and bursts, duplication, latency,
+//! range, the channel's bit rate); positions come from the companions'
+//! FW_STATUS.
 
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
@@ -13,9 +14,10 @@ use anyhow::Context;
 
 use super::CliError;
 use crate::emulate::clock::SimClock;
-use crate::fleet::radio::{self, RadioModel};
+use crate::fleet::radio;
 use crate::link::dialect::SwarmMessage;
 use crate::link::Deframer;
+use crate::medium::LinkModel;
 use crate::model::Mission;
 
 /// Arguments of `firewatch radio`.
@@ -35,12 +37,7 @@ pub struct RadioArgs {
 pub(super) fn run(a: RadioArgs) -> Result<(), CliError> {
     let mission = Mission::load(&a.mission)?;
     let net = &mission.network;
-    let model = RadioModel {
-        loss: net.loss,
-        duplicate: net.duplicate,
-        latency_s: (net.latency_ms.min / 1000.0, net.latency_ms.max / 1000.0),
-        range_m: net.radio_range_m,
-    };
+    let model = LinkModel::from_section(net);
     let origin = mission.area.origin;
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
@@ -89,8 +86,15 @@ pub(super) fn run(a: RadioArgs) -> Result<(), CliError> {
             .context("the radio task failed")?
             .context("the radio socket failed")?;
         println!(
-            "radio: {} frames, {} delivered, {} lost, {} out of range",
-            stats.frames, stats.delivered, stats.lost, stats.out_of_range
+            "radio: {} frames, {} delivered, {} lost, {} out of range; {:.1} s of airtime, busiest second at {:.1} s: {:.1} % airtime, {} frames",
+            stats.frames,
+            stats.delivered,
+            stats.lost,
+            stats.out_of_range,
+            stats.airtime_s,
+            stats.busiest_second.start_s,
+            stats.busiest_second.airtime_fraction * 100.0,
+            stats.busiest_second.frames
         );
         Ok(())
     })

@@ -1,36 +1,25 @@
-//! The swarm's radio medium for a fleet flown on one machine: every
-//! companion sends its swarm frames (UDP datagrams) here, and the medium
-//! passes each one on to every other companion within radio range of the
-//! sender, losing, duplicating and delaying frames as the mission's
-//! `[network]` says, in simulated time, in order on each sender-receiver
-//! pair (as one radio link delivers). It forwards bytes as they are
-//! (signed frames stay signed); it learns each companion's address from the
-//! system id of the frames it sends and its position from what the runner
-//! observes.
+//! The swarm's radio medium for a fleet flown on one machine, a thin tokio
+//! driver of [`crate::medium::Medium`]: every companion sends its swarm
+//! frames (UDP datagrams) here, each goes into the medium with its length
+//! and the simulated time, and what the medium delivers goes out to the
+//! receiver's socket when it is due. So range, loss (bursts included),
+//! latency, duplication, order per pair and the shared channel's airtime
+//! are the same rules as in `montecarlo` (docs/medium.md). It forwards
+//! bytes as they are (signed frames stay signed); it learns each
+//! companion's address from the system id of the frames it sends and its
+//! position from what the runner observes.
 
-use std::collections::{BTreeMap, BinaryHeap};
+use std::collections::BTreeMap;
 use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
 
-use rand::{RngExt, SeedableRng};
 use tokio::net::UdpSocket;
 use tokio::sync::{mpsc, watch};
 
+use crate::coalition::protocol::Time;
 use crate::emulate::clock::SimClock;
+use crate::medium::{BusiestSecond, LinkModel, Medium};
 use crate::model::Vec2;
-
-/// How the medium treats frames.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RadioModel {
-    /// Probability that a frame is lost on its way to one receiver.
-    pub loss: f64,
-    /// Probability that a delivered frame arrives twice.
-    pub duplicate: f64,
-    /// One-way latency range, simulated seconds.
-    pub latency_s: (f64, f64),
-    /// Radio range, metres; 0 means unlimited.
-    pub range_m: f64,
-}
 
 /// Counters of the medium.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
@@ -39,10 +28,22 @@ pub struct RadioStats {
     pub frames: u64,
     /// Copies delivered.
     pub delivered: u64,
-    /// Copies lost.
+    /// Copies lost (by the medium, or a failed send to the receiver).
     pub lost: u64,
     /// Copies not delivered because the receiver was out of range.
     pub out_of_range: u64,
+    /// Extra copies (duplication).
+    pub duplicated: u64,
+    /// Bytes put on the air.
+    pub bytes: u64,
+    /// Seconds of airtime, all senders (simulated).
+    pub airtime_s: f64,
+    /// Seconds frames waited for a busy channel, in all (simulated).
+    pub channel_wait_s: f64,
+    /// Longest wait of one frame for the channel, simulated seconds.
+    pub max_channel_wait_s: f64,
+    /// The channel's busiest second.
+    pub busiest_second: BusiestSecond,
 }
 
 /// Positions of the drones by system id, local metres (fed by the runner).
@@ -57,109 +58,69 @@ pub fn frame_sysid(frame: &[u8]) -> Option<u8> {
     }
 }
 
-struct Pending {
-    due: tokio::time::Instant,
-    /// Order of queueing: ties in `due` go out first come, first served.
-    n: u64,
-    to: SocketAddr,
-    frame: Arc<Vec<u8>>,
-}
-
-impl PartialEq for Pending {
-    fn eq(&self, o: &Self) -> bool {
-        (self.due, self.n) == (o.due, o.n)
-    }
-}
-impl Eq for Pending {}
-impl PartialOrd for Pending {
-    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Pending {
-    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-        // Earliest first out of the max-heap.
-        (o.due, o.n).cmp(&(self.due, self.n))
-    }
-}
-
 /// Run the medium on `socket` until `shutdown`; every frame received is
-/// also handed to `observer`. Returns the counters.
+/// also handed to `observer`. Returns the counters. The medium's nodes are
+/// the companions' system ids; the simulated time is `clock`'s.
 pub async fn serve(
     socket: UdpSocket,
-    model: RadioModel,
+    model: LinkModel,
     clock: SimClock,
     seed: u64,
     positions: Positions,
     observer: mpsc::Sender<Vec<u8>>,
     mut shutdown: watch::Receiver<bool>,
 ) -> std::io::Result<RadioStats> {
-    let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(seed);
+    let mut medium: Medium<Arc<Vec<u8>>> = Medium::new(model, seed);
     let mut peers: BTreeMap<u8, SocketAddr> = BTreeMap::new();
-    let mut queue: BinaryHeap<Pending> = BinaryHeap::new();
-    // A radio link delivers in order: a frame never overtakes an earlier
-    // one from the same sender to the same receiver.
-    let mut last_due: BTreeMap<(u8, u8), tokio::time::Instant> = BTreeMap::new();
-    let mut stats = RadioStats::default();
-    let mut queued = 0u64;
+    let mut failed = 0u64;
     let mut buf = vec![0u8; 4096];
+    let stats = |m: &Medium<Arc<Vec<u8>>>, failed: u64| {
+        let s = m.stats();
+        RadioStats {
+            frames: s.frames,
+            delivered: s.delivered.saturating_sub(failed),
+            lost: s.lost + failed,
+            out_of_range: s.out_of_range,
+            duplicated: s.duplicated,
+            bytes: s.channel.bytes,
+            airtime_s: s.channel.airtime_s,
+            channel_wait_s: s.channel.wait_s,
+            max_channel_wait_s: s.channel.max_wait_s,
+            busiest_second: s.channel.busiest,
+        }
+    };
     loop {
-        let next = queue.peek().map(|p| p.due);
+        let next = medium.poll_timeout().map(|t| clock.wall(t.secs()));
         tokio::select! {
             r = socket.recv_from(&mut buf) => {
                 let (n, from) = r?;
                 let frame = Arc::new(buf[..n].to_vec());
                 let Some(sender) = frame_sysid(&frame) else { continue };
-                stats.frames += 1;
                 peers.insert(sender, from);
                 tracing::trace!(sender, peers = peers.len(), t = clock.now(), "radio frame");
                 // The observer may lag behind; it loses frames, not the fleet.
                 let _ = observer.try_send(frame.to_vec());
-                let pos = positions.lock().map(|p| p.clone()).unwrap_or_default();
-                for (&id, &to) in &peers {
-                    if id == sender {
-                        continue;
-                    }
-                    let in_range = model.range_m <= 0.0
-                        || match (pos.get(&sender), pos.get(&id)) {
-                            (Some(a), Some(b)) => (*a - *b).norm() <= model.range_m,
-                            _ => true,
-                        };
-                    if !in_range {
-                        stats.out_of_range += 1;
-                        continue;
-                    }
-                    if model.loss > 0.0 && rng.random_bool(model.loss.min(1.0)) {
-                        stats.lost += 1;
-                        continue;
-                    }
-                    let copies = if model.duplicate > 0.0 && rng.random_bool(model.duplicate.min(1.0)) { 2 } else { 1 };
-                    for _ in 0..copies {
-                        let (lo, hi) = model.latency_s;
-                        let lat = if hi > lo { rng.random_range(lo..=hi) } else { lo };
-                        let mut due = clock.wall(clock.now() + lat);
-                        let prev = last_due.entry((sender, id)).or_insert(due);
-                        due = due.max(*prev);
-                        *prev = due;
-                        queued += 1;
-                        queue.push(Pending { due, n: queued, to, frame: frame.clone() });
+                if let Ok(p) = positions.lock() {
+                    // Only companions that sent (whose address is known)
+                    // are on the air.
+                    for (&id, &pos) in p.iter().filter(|(id, _)| peers.contains_key(id)) {
+                        medium.set_position(id as usize, pos);
                     }
                 }
+                let now = Time::from_secs(clock.now());
+                medium.send(sender as usize, frame, n, now);
             }
             _ = async { tokio::time::sleep_until(next.unwrap_or_else(tokio::time::Instant::now)).await }, if next.is_some() => {
-                let now = tokio::time::Instant::now();
-                while queue.peek().is_some_and(|p| p.due <= now) {
-                    let Some(p) = queue.pop() else { break };
-                    match socket.send_to(&p.frame, p.to).await {
-                        Ok(_) => stats.delivered += 1,
-                        Err(e) => {
-                            tracing::debug!(to = %p.to, error = %e, "radio delivery failed");
-                            stats.lost += 1;
-                        }
+                let now = Time::from_secs(clock.now());
+                while let Some(d) = medium.poll_deliver(now) {
+                    let Some(&to) = peers.get(&(d.to as u8)) else { continue };
+                    if let Err(e) = socket.send_to(&d.payload, to).await {
+                        tracing::debug!(to = %to, error = %e, "radio delivery failed");
+                        failed += 1;
                     }
                 }
             }
-            _ = shutdown.changed() => return Ok(stats),
+            _ = shutdown.changed() => return Ok(stats(&medium, failed)),
         }
     }
 }

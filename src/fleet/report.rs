@@ -386,6 +386,17 @@ impl RunReport {
             self.leader_to_leader,
             self.swarm_rejected
         );
+        let r = &self.radio;
+        s += &format!(
+            "radio channel: busiest second at {:.1} s: {:.1} % airtime, {} frames; in all {:.1} s of airtime for {} bytes, frames waited {:.2} s for the channel (at most {:.3} s)\n",
+            r.busiest_second.start_s,
+            r.busiest_second.airtime_fraction * 100.0,
+            r.busiest_second.frames,
+            r.airtime_s,
+            r.bytes,
+            r.channel_wait_s,
+            r.max_channel_wait_s
+        );
         for (lost, back) in &self.restorations {
             match back {
                 Some(b) => s += &format!("coverage lost at {lost:.0} s, restored at {b:.0} s (a replacement took the sector)\n"),

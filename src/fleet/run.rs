@@ -13,7 +13,7 @@ use std::time::Instant;
 use tokio::net::UdpSocket;
 use tokio::sync::{mpsc, watch};
 
-use super::radio::{self, RadioModel, RadioStats};
+use super::radio::{self, RadioStats};
 use super::report::{DroneReport, RunReport, Tracker};
 use crate::coalition::centralized::solve_lsap;
 use crate::coalition::protocol::Timing;
@@ -24,6 +24,7 @@ use crate::emulate::clock::SimClock;
 use crate::emulate::{mission as fleet_of, Fleet, FleetConfig};
 use crate::link::signing::Key;
 use crate::link::swarm::SwarmIds;
+use crate::medium::LinkModel;
 use crate::model::{Mission, Scenario};
 
 /// Simulated seconds the fleet keeps flying with full coverage and every
@@ -154,12 +155,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
         .map_err(io("bind the radio medium"))?;
     let radio_addr = radio_sock.local_addr().map_err(io("radio address"))?;
     let net = &mission.network;
-    let model = RadioModel {
-        loss: net.loss,
-        duplicate: net.duplicate,
-        latency_s: (net.latency_ms.min / 1000.0, net.latency_ms.max / 1000.0),
-        range_m: net.radio_range_m,
-    };
+    let model = LinkModel::from_section(net);
     let positions: radio::Positions = Arc::new(Mutex::new(BTreeMap::new()));
     let (obs_tx, mut obs_rx) = mpsc::channel::<Vec<u8>>(65_536);
     let radio_task = tokio::spawn(radio::serve(

@@ -301,6 +301,20 @@ impl Signer {
     }
 }
 
+/// Bytes of one signed MAVLink 2 frame of `msg` on the air: start byte
+/// and header (10), the payload without its trailing zero bytes, checksum
+/// (2) and signature (13). What the radio medium charges airtime for.
+pub fn signed_len<M: Message>(msg: &M) -> usize {
+    let mut raw = MAVLinkV2MessageRaw::new();
+    let header = MavHeader {
+        system_id: 1,
+        component_id: 1,
+        sequence: 0,
+    };
+    raw.serialize_message_for_signing(header, msg);
+    raw.raw_bytes().len()
+}
+
 /// Why a frame was dropped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum Rejected {

@@ -55,6 +55,9 @@ use super::dialect::{
 /// the autopilot link and on the swarm link.
 pub const COMPANION_COMPONENT: u8 = 191;
 
+/// The longest signed MAVLink 2 frame: 10 + 255 + 2 + 13 bytes.
+pub const MAX_SIGNED_FRAME: usize = 280;
+
 /// The numbering of a fleet with `leaders` coalitions (one leader each),
 /// and the successors of leaders that failed.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -238,6 +241,16 @@ impl SwarmIds {
         let target = self.system_id(t.to)?;
         let component = if target == 0 { 0 } else { COMPANION_COMPONENT };
         Ok(to_swarm(&t.msg, target, component))
+    }
+
+    /// Bytes of `t` on the air as the companion sends it: one signed
+    /// MAVLink 2 frame ([`super::signing::signed_len`]); the longest frame
+    /// MAVLink 2 allows when `t.to` has no system id.
+    pub fn air_len(&self, t: &Transmit) -> usize {
+        match self.encode(t) {
+            Ok(m) => super::signing::signed_len(&m),
+            Err(_) => MAX_SIGNED_FRAME,
+        }
     }
 
     /// The negotiation message in a frame from `source_system`, with its
@@ -565,6 +578,35 @@ mod tests {
     use crate::model::mission::{MAX_PROPERTIES, MAX_RESOURCES};
     use mavlink::{MavHeader, MavlinkVersion};
     use proptest::prelude::*;
+
+    #[test]
+    fn air_len_is_the_length_of_the_signed_frame_sent() {
+        use crate::coalition::protocol::messages::OutbidAck;
+        use crate::link::signing::{Key, Signer, Timestamp};
+        let ids = SwarmIds::new(3);
+        let ack = Message::OutbidAck(OutbidAck {
+            leader: 2,
+            follower: 4,
+            seq: 9,
+        });
+        let t = Transmit {
+            to: Addr::Follower(4),
+            msg: ack,
+        };
+        let mut signer = Signer::new(Key::new([7; 32]), 0);
+        let header = MavHeader {
+            system_id: 3,
+            component_id: COMPANION_COMPONENT,
+            sequence: 5,
+        };
+        let frame = signer
+            .sign(header, &ids.encode(&t).unwrap(), Timestamp::from_units(1))
+            .unwrap();
+        assert_eq!(ids.air_len(&t), frame.len());
+        // 10 header + 8 payload (leader, follower, seq: 2 bytes each; target
+        // system and component) + 2 checksum + 13 signature.
+        assert_eq!(frame.len(), 33);
+    }
 
     /// Finite f32 of every class, and the extremes spelled out.
     fn f32s() -> impl Strategy<Value = f32> {

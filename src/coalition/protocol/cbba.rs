@@ -25,8 +25,10 @@
 //! broadcasts its list when it changed (at most once per half
 //! `retransmit_s`) and repeats it once `settle_s` after its last change,
 //! against loss. A list takes `ceil(places / 40)` frames (a winner `u16` and
-//! a bid `f32` per place in a 255-byte MAVLink payload); a lost list loses
-//! all its frames. Members need no extra frame to tell their leader: every
+//! a bid `f32` per place in a 255-byte MAVLink payload), each a signed
+//! MAVLink 2 frame on the air (10 header, 6 bytes a place, 2 checksum, 13
+//! signature bytes); a lost list loses all its frames. A leader's start is
+//! a proposal (FW_PROPOSAL, [`START_LEN`] bytes). Members need no extra frame to tell their leader: every
 //! companion's FW_STATUS carries its coalition and sector. Where two
 //! followers still both claim a place at the end (lists lost), the higher
 //! bid keeps it.
@@ -39,6 +41,19 @@ use crate::coalition::instance::Instance;
 
 /// Places per frame of a winning-bid list.
 const PLACES_PER_FRAME: usize = 40;
+
+/// Bytes a list frame adds to its places: header, checksum, signature.
+const FRAME_OVERHEAD: usize = 10 + 2 + 13;
+
+/// Bytes of a leader's start on the air: a signed FW_PROPOSAL with every
+/// field in use (10 + 86 + 2 + 13).
+pub const START_LEN: usize = 111;
+
+/// Bytes of a winning-bid list of `places` places on the air.
+fn list_len(places: usize) -> usize {
+    let frames = places.div_ceil(PLACES_PER_FRAME).max(1);
+    frames * FRAME_OVERHEAD + 6 * places
+}
 
 /// A CBBA frame.
 #[derive(Debug, Clone)]
@@ -164,7 +179,7 @@ pub fn run(inst: &Instance, link: LinkModel, timing: Timing, seed: u64, limit: T
     let mut net: SimNet<Frame> = SimNet::new(link, seed, positions, c);
     let mut now = Time::ZERO;
     for k in 0..c {
-        net.send(k, Addr::Followers, Frame::Start, now);
+        net.send(k, Addr::Followers, Frame::Start, START_LEN, now);
     }
     loop {
         let wake = agents.iter().filter_map(Agent::wake).min();
@@ -203,8 +218,15 @@ pub fn run(inst: &Instance, link: LinkModel, timing: Timing, seed: u64, limit: T
             }
             a.send_at = None;
             a.last_sent = Some(now);
-            net.send(c + j, Addr::Followers, Frame::Bids(a.winners.clone()), now);
-            net.stats.frames_from_followers += frames_per_list - 1;
+            let len = list_len(places.len());
+            net.send(
+                c + j,
+                Addr::Followers,
+                Frame::Bids(a.winners.clone()),
+                len,
+                now,
+            );
+            net.count_follower_frames(frames_per_list - 1);
         }
     }
     // Each follower flies to the place it believes it won; a place claimed
@@ -234,7 +256,7 @@ pub fn run(inst: &Instance, link: LinkModel, timing: Timing, seed: u64, limit: T
     let settled = agents.iter().filter_map(|a| a.last_change).max();
     RunResult {
         assignment,
-        stats: net.stats,
+        stats: net.stats(),
         rounds: agents.iter().map(|a| a.bids).max().unwrap_or(0),
         formation_time_s: settled.unwrap_or(Time::ZERO).secs(),
         completed: agents.iter().all(|a| a.wake().is_none()),

@@ -1,42 +1,17 @@
-//! A deterministic in-process radio network with latency, loss and
-//! duplication, and the harness that drives leader and follower machines over
-//! it in virtual time (quinn's `Pair`, for a whole fleet).
+//! The negotiation's network: leaders and followers on the radio
+//! [`Medium`], addressed as the machines address each other, and the
+//! harness that drives their machines over it in virtual time (quinn's
+//! `Pair`, for a whole fleet).
 
-use std::cmp::Reverse;
-use std::collections::{BTreeSet, BinaryHeap};
+use std::collections::BTreeSet;
 
-use rand::rngs::ChaCha8Rng;
-use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
-use super::{Addr, Leader, Machine, Message, Span, Time};
-use crate::model::mission::{NetworkSection, Uniform};
+use super::{Addr, Leader, Machine, Message, Time};
+use crate::link::swarm::SwarmIds;
+pub use crate::medium::LinkModel;
+use crate::medium::{ChannelStats, Medium, NodeId};
 use crate::model::Vec2;
-
-/// Link behaviour of the medium.
-#[derive(Debug, Clone, Copy)]
-pub struct LinkModel {
-    /// One-way latency, milliseconds.
-    pub latency_ms: Uniform,
-    /// Probability a frame is lost (per receiver).
-    pub loss: f64,
-    /// Probability a frame arrives twice.
-    pub duplicate: f64,
-    /// Radio range in metres, `None` for unlimited.
-    pub range_m: Option<f64>,
-}
-
-impl LinkModel {
-    /// From the mission's `[network]` section.
-    pub fn from_section(n: &NetworkSection) -> LinkModel {
-        LinkModel {
-            latency_ms: n.latency_ms,
-            loss: n.loss,
-            duplicate: n.duplicate,
-            range_m: (n.radio_range_m > 0.0).then_some(n.radio_range_m),
-        }
-    }
-}
 
 /// What crossed the network.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -55,6 +30,12 @@ pub struct NetStats {
     pub out_of_range: u64,
     /// Frames from a leader addressed or delivered to a leader. Always 0.
     pub leader_to_leader: u64,
+    /// Seconds the frames were on the air (all senders).
+    #[serde(default)]
+    pub airtime_s: f64,
+    /// Seconds frames waited for a busy channel, in all.
+    #[serde(default)]
+    pub channel_wait_s: f64,
 }
 
 impl NetStats {
@@ -64,114 +45,91 @@ impl NetStats {
     }
 }
 
-#[derive(Debug, PartialEq, Eq, PartialOrd, Ord)]
-struct InFlight {
-    at: Time,
-    order: u64,
-    dest: usize,
-}
-
-/// The medium: frames in flight, ordered by arrival time. The payload is a
+/// The medium with the fleet on it: node `i` is leader `i` below the
+/// number of leaders, follower `i - leaders` above. The payload is a
 /// negotiation [`Message`] unless a method brings its own (CBBA).
 pub struct SimNet<M = Message> {
-    link: LinkModel,
-    rng: ChaCha8Rng,
-    queue: BinaryHeap<Reverse<InFlight>>,
-    payloads: std::collections::HashMap<u64, M>,
-    order: u64,
-    /// Node positions: leaders first, then followers.
-    positions: Vec<Vec2>,
+    medium: Medium<M>,
+    nodes: usize,
     leaders: usize,
-    /// Counters.
-    pub stats: NetStats,
+    counts: NetStats,
 }
 
 impl<M: Clone> SimNet<M> {
     /// A medium for `leaders` leaders followed by followers at `positions`.
     pub fn new(link: LinkModel, seed: u64, positions: Vec<Vec2>, leaders: usize) -> SimNet<M> {
+        let mut medium = Medium::new(link, seed);
+        for (i, p) in positions.iter().enumerate() {
+            medium.set_position(i, *p);
+        }
         SimNet {
-            link,
-            rng: ChaCha8Rng::seed_from_u64(seed),
-            queue: BinaryHeap::new(),
-            payloads: Default::default(),
-            order: 0,
-            positions,
+            medium,
+            nodes: positions.len(),
             leaders,
-            stats: NetStats::default(),
+            counts: NetStats::default(),
         }
     }
 
-    /// The nodes a frame to `a` from `src` reaches (before range and loss).
-    fn dests(&self, src: usize, a: Addr) -> Vec<usize> {
+    /// The nodes a frame to `a` from `src` is for (before range and loss).
+    fn dests(&self, src: usize, a: Addr) -> Vec<NodeId> {
         match a {
             Addr::Leader(i) => vec![i as usize],
             Addr::Follower(j) => vec![self.leaders + j as usize],
-            Addr::Followers => (self.leaders..self.positions.len())
-                .filter(|d| *d != src)
-                .collect(),
+            Addr::Followers => (self.leaders..self.nodes).filter(|d| *d != src).collect(),
             Addr::Leaders => (0..self.leaders).filter(|d| *d != src).collect(),
         }
     }
 
-    /// Send a frame from node `src` (index into positions) at `now`.
-    pub fn send(&mut self, src: usize, to: Addr, msg: M, now: Time) {
+    /// Send a frame of `bytes_len` bytes on the air from node `src` (index
+    /// into positions) at `now`.
+    pub fn send(&mut self, src: usize, to: Addr, msg: M, bytes_len: usize, now: Time) {
         let from_leader = src < self.leaders;
         if from_leader {
-            self.stats.frames_from_leaders += 1;
+            self.counts.frames_from_leaders += 1;
         } else {
-            self.stats.frames_from_followers += 1;
+            self.counts.frames_from_followers += 1;
         }
-        for dest in self.dests(src, to) {
-            if from_leader && dest < self.leaders {
-                self.stats.leader_to_leader += 1;
-            }
-            if let Some(r) = self.link.range_m {
-                if (self.positions[src] - self.positions[dest]).norm() > r {
-                    self.stats.out_of_range += 1;
-                    continue;
-                }
-            }
-            if self.link.loss > 0.0 && self.rng.random_bool(self.link.loss) {
-                self.stats.lost += 1;
-                continue;
-            }
-            let copies = if self.link.duplicate > 0.0 && self.rng.random_bool(self.link.duplicate) {
-                self.stats.duplicated += 1;
-                2
-            } else {
-                1
-            };
-            for _ in 0..copies {
-                let ms = self.link.latency_ms.sample(&mut self.rng);
-                let at = now + Span::from_secs(ms / 1000.0);
-                self.order += 1;
-                self.payloads.insert(self.order, msg.clone());
-                self.queue.push(Reverse(InFlight {
-                    at,
-                    order: self.order,
-                    dest,
-                }));
-            }
+        let dests = self.dests(src, to);
+        if from_leader {
+            self.counts.leader_to_leader +=
+                dests.iter().filter(|d| **d < self.leaders).count() as u64;
         }
+        self.medium.send_to(src, &dests, msg, bytes_len, now);
+    }
+
+    /// Count `n` more frames sent by followers than [`SimNet::send`] was
+    /// called for (a message that takes several frames).
+    pub fn count_follower_frames(&mut self, n: u64) {
+        self.counts.frames_from_followers += n;
     }
 
     /// Arrival time of the next frame.
     pub fn next_arrival(&self) -> Option<Time> {
-        self.queue.peek().map(|r| r.0.at)
+        self.medium.poll_timeout()
     }
 
     /// Pop the next frame due at or before `now`: (destination, message).
     pub fn pop_due(&mut self, now: Time) -> Option<(usize, M)> {
-        if self.next_arrival()? > now {
-            return None;
+        self.medium.poll_deliver(now).map(|d| (d.to, d.payload))
+    }
+
+    /// The counters.
+    pub fn stats(&self) -> NetStats {
+        let m = self.medium.stats();
+        NetStats {
+            delivered: m.delivered,
+            lost: m.lost,
+            duplicated: m.duplicated,
+            out_of_range: m.out_of_range,
+            airtime_s: m.channel.airtime_s,
+            channel_wait_s: m.channel.wait_s,
+            ..self.counts
         }
-        let Reverse(f) = self.queue.pop()?;
-        self.stats.delivered += 1;
-        let msg = self
-            .payloads
-            .remove(&f.order)
-            .expect("payload of a queued frame");
-        Some((f.dest, msg))
+    }
+
+    /// The channel's counters.
+    pub fn channel(&self) -> ChannelStats {
+        self.medium.stats().channel
     }
 }
 
@@ -188,6 +146,8 @@ pub struct Harness {
     pub net: SimNet,
     /// Current virtual time.
     pub now: Time,
+    /// The fleet's swarm numbering: the length of each frame on the air.
+    ids: SwarmIds,
     timers: BTreeSet<(Time, usize)>,
     deadline: Vec<Option<Time>>,
 }
@@ -201,11 +161,13 @@ impl Harness {
         now: Time,
     ) -> Harness {
         let nodes = leaders.len() + followers.len();
+        let ids = SwarmIds::new(leaders.len() as u16);
         let mut h = Harness {
             leaders,
             followers,
             net,
             now,
+            ids,
             timers: BTreeSet::new(),
             deadline: vec![None; nodes],
         };
@@ -243,7 +205,8 @@ impl Harness {
     fn flush(&mut self, i: usize) {
         let now = self.now;
         while let Some(t) = self.machine(i).poll_transmit() {
-            self.net.send(i, t.to, t.msg, now);
+            let len = self.ids.air_len(&t);
+            self.net.send(i, t.to, t.msg, len, now);
         }
     }
 

@@ -131,7 +131,7 @@ pub fn run(inst: &Instance, method: Distributed, cfg: &RunConfig) -> RunResult {
     );
     RunResult {
         assignment,
-        stats: h.net.stats,
+        stats: h.net.stats(),
         rounds: outcomes.iter().map(|o| o.rounds).max().unwrap_or(0),
         formation_time_s: outcomes
             .iter()

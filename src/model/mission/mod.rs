@@ -13,11 +13,13 @@ use super::geometry::GeoOrigin;
 
 mod field;
 mod fleet;
+mod network;
 mod source;
 mod validate;
 
 pub use field::Field;
 pub use fleet::{ArdupilotLink, Autopilot, EmulatorBoot, FleetSection, DEFAULT_TAKEOFF_DEADLINE_S};
+pub use network::NetworkSection;
 
 use source::{field_at, line_col, locate};
 
@@ -348,42 +350,6 @@ pub struct FollowerSection {
     pub resources: Vec<ResourceSpec>,
 }
 
-/// `[network]`: the swarm radio medium.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct NetworkSection {
-    /// One-way latency, milliseconds.
-    #[serde(default = "default_latency")]
-    pub latency_ms: Uniform,
-    /// Probability that a frame is lost, in `[0, 1)`.
-    #[serde(default)]
-    pub loss: f64,
-    /// Probability that a frame arrives twice, in `[0, 1)`.
-    #[serde(default)]
-    pub duplicate: f64,
-    /// Radio range, metres; frames beyond it are not heard. 0 means unlimited.
-    #[serde(default)]
-    pub radio_range_m: f64,
-}
-
-impl Default for NetworkSection {
-    fn default() -> Self {
-        NetworkSection {
-            latency_ms: default_latency(),
-            loss: 0.0,
-            duplicate: 0.0,
-            radio_range_m: 0.0,
-        }
-    }
-}
-
-fn default_latency() -> Uniform {
-    Uniform {
-        min: 5.0,
-        max: 20.0,
-    }
-}
-
 /// `[protocol]`: negotiation timing and precision.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -589,6 +555,33 @@ flight_time_s = [600, 1200]
             e.starts_with("m.toml:19:9: field `followers.count`: invalid type"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn network_defaults_are_a_sik_radio_without_bursts() {
+        let m = Mission::parse(MINIMAL, Path::new("m.toml")).unwrap();
+        let n = &m.network;
+        assert_eq!((n.loss, n.burst_enter, n.reorder), (0.0, 0.0, 0.0));
+        assert_eq!((n.burst_exit, n.burst_loss), (0.5, 1.0));
+        assert_eq!(n.bit_rate_bps, 64_000.0);
+    }
+
+    #[test]
+    fn a_bad_network_value_names_its_field_and_line() {
+        for (line, field) in [
+            ("bit_rate_bps = 0", "network.bit_rate_bps"),
+            ("burst_exit = 0", "network.burst_exit"),
+            ("burst_enter = 1.0", "network.burst_enter"),
+            ("burst_loss = 1.5", "network.burst_loss"),
+            ("reorder = -0.1", "network.reorder"),
+        ] {
+            let text = format!("{MINIMAL}\n[network]\n{line}\n");
+            let e = Mission::parse(&text, Path::new("m.toml"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with("m.toml:24:1: field `"), "{e}");
+            assert!(e.contains(&format!("`{field}`")), "{e}");
+        }
     }
 
     #[test]

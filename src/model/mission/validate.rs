@@ -220,23 +220,7 @@ impl Mission {
                 },
             }
         }
-        let n = &self.network;
-        check_range("network.latency_ms", n.latency_ms, 0.0)?;
-        if !(0.0..1.0).contains(&n.loss) {
-            return bad("network.loss", format!("must be in [0, 1), got {}", n.loss));
-        }
-        if !(0.0..1.0).contains(&n.duplicate) {
-            return bad(
-                "network.duplicate",
-                format!("must be in [0, 1), got {}", n.duplicate),
-            );
-        }
-        if n.radio_range_m.is_nan() || n.radio_range_m < 0.0 {
-            return bad(
-                "network.radio_range_m",
-                format!("must be >= 0 (0 = unlimited), got {}", n.radio_range_m),
-            );
-        }
+        self.network.validate()?;
         let p = &self.protocol;
         for (name, v) in [
             ("protocol.response_window_s", p.response_window_s),
@@ -254,7 +238,7 @@ impl Mission {
     }
 }
 
-fn check_range(field: &str, u: Uniform, lowest: f64) -> Result<(), (String, String)> {
+pub(super) fn check_range(field: &str, u: Uniform, lowest: f64) -> Result<(), (String, String)> {
     if !(u.min.is_finite() && u.max.is_finite() && u.min >= lowest && u.max >= u.min) {
         return Err((
             field.to_owned(),
