@@ -6,7 +6,11 @@
 //! it then answers proposals with one identity broadcast to every leader
 //! (at most one per half retransmission timeout, however many leaders
 //! asked) and commits to the first leader that assigns it a sector while no
-//! leader holds it by a bid. Replacement rounds of the companion still bid
+//! leader holds it by a bid; once committed it answers another leader's
+//! proposal with its identity to that leader alone (a leader that missed
+//! its broadcast would otherwise ask it in vain and solve on a smaller view
+//! than the others: on a busy channel one leader's Assign can reach a
+//! follower before another leader's ask). Replacement rounds of the companion still bid
 //! for it as in the auction.
 
 use super::messages::{pack, unpack, Answer, AssignAck, Outbid, Response};
@@ -114,8 +118,13 @@ impl Machine for AuctionFollower {
                 if self.announce {
                     // Every leader decides feasibility for every coalition
                     // itself, so the identity goes out whatever it meets.
-                    if self.assigned.is_none() {
-                        self.announce(now);
+                    // Once committed it still tells a leader that asks
+                    // (that one missed its broadcast), so that leader's
+                    // view, and the optimum it solves, stays the others'.
+                    match self.assigned {
+                        None => self.announce(now),
+                        Some((l, _)) if l != p.leader => self.quote(p.leader),
+                        Some(_) => {}
                     }
                     return;
                 }

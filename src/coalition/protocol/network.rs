@@ -254,3 +254,32 @@ impl Harness {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn simnet_addresses_nodes_and_charges_the_channel() {
+        let positions = (0..5).map(|i| Vec2::new(i as f64, 0.0)).collect();
+        let mut net: SimNet<u8> = SimNet::new(LinkModel::default(), 1, positions, 2);
+        // A leader's broadcast reaches the three followers, not the other
+        // leader; a follower's reaches both leaders.
+        net.send(0, Addr::Followers, 1, 100, Time::ZERO);
+        net.send(3, Addr::Leaders, 2, 100, Time::ZERO);
+        let mut got = Vec::new();
+        while let Some(t) = net.next_arrival() {
+            while let Some(d) = net.pop_due(t) {
+                got.push(d);
+            }
+        }
+        got.sort();
+        assert_eq!(got, [(0, 2), (1, 2), (2, 1), (3, 1), (4, 1)]);
+        let s = net.stats();
+        assert_eq!((s.frames(), s.delivered, s.leader_to_leader), (2, 5, 0));
+        // Two frames of 100 bytes at 64 kbit/s: 25 ms on the air, the
+        // second after the first.
+        assert!((s.airtime_s - 0.025).abs() < 1e-9, "{s:?}");
+        assert!((s.channel_wait_s - 0.0125).abs() < 1e-9, "{s:?}");
+    }
+}
