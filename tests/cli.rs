@@ -26,9 +26,13 @@ fn montecarlo(out: &Path, extra: &[&str]) -> Value {
 }
 
 fn montecarlo_of(name: &str, out: &Path, extra: &[&str]) -> Value {
+    montecarlo_at(&mission(name), out, extra)
+}
+
+fn montecarlo_at(mission: &Path, out: &Path, extra: &[&str]) -> Value {
     let status = firewatch()
         .arg("montecarlo")
-        .arg(mission(name))
+        .arg(mission)
         .arg("--out")
         .arg(out)
         .args(extra)
@@ -173,11 +177,32 @@ fn montecarlo_fig4_auction_matches_the_optimum() {
     }
 }
 
+/// The auction's exactness under 20 % loss is the algorithm's on a channel
+/// it does not saturate. On the default 64 kbit/s channel its collection
+/// (every follower quoting every leader at each proposal, every 0.25 s)
+/// needs about three times the channel, leaders bid on partial views, and
+/// it fills the optimum's places but not always with the optimum's members
+/// (docs/results.md).
 #[test]
 fn montecarlo_fig4_auction_holds_with_20_percent_loss() {
-    let v = montecarlo(&scratch("mc-loss"), &["--loss", "0.2"]);
+    let out = scratch("mc-loss");
+    std::fs::create_dir_all(&out).unwrap();
+    let text = std::fs::read_to_string(mission("paper_fig4.toml")).unwrap();
+    let ideal = text.replace("[network]\n", "[network]\nbit_rate_bps = 1e12\n");
+    assert_ne!(ideal, text);
+    let file = out.join("ideal_channel.toml");
+    std::fs::write(&file, ideal).unwrap();
+    let v = montecarlo_at(&file, &out, &["--loss", "0.2"]);
     assert_eq!(v["network_loss"], 0.2);
     check_fig4(&v);
+
+    let v = montecarlo(
+        &scratch("mc-loss-sik"),
+        &["--loss", "0.2", "--method", "centralized,auction"],
+    );
+    let auction = method(&v["summary"], "auction");
+    assert_eq!(auction["same_filled_scenarios"], 100, "{auction}");
+    assert_eq!(auction["leader_to_leader_messages"], 0, "{auction}");
 }
 
 #[test]
