@@ -125,7 +125,12 @@ fn main() -> std::io::Result<()> {
 
     let inst = synthetic(100, 5, 1_000, 11);
     let cfg = RunConfig {
-        link: LinkModel::default(),
+        // The methods at scale on an ideal channel (docs/medium.md: one
+        // 64 kbit/s channel cannot carry 1,100 drones over 100 km).
+        link: LinkModel {
+            bit_rate_bps: 1e12,
+            ..LinkModel::default()
+        },
         timing: Timing::from_section(&ProtocolSection::default()),
         seed: 3,
         limit: Time::from_secs(36_000.0),

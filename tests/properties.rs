@@ -278,8 +278,14 @@ fn global_at_a_thousand_followers_costs_at_most_50_frames_each() {
         requirement,
         30.0,
     );
+    // The method's message count at scale, on an ideal channel: 1,100
+    // drones over 100 km on one 64 kbit/s channel (a SiK radio reaches a
+    // few km) would need 15 s of air for one round of identities.
     let cfg = RunConfig {
-        link: options(0.0).link,
+        link: LinkModel {
+            bit_rate_bps: 1e12,
+            ..options(0.0).link
+        },
         timing: Timing::from_section(&ProtocolSection::default()),
         seed: 3,
         limit: Time::from_secs(3600.0),
