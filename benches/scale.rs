@@ -18,7 +18,7 @@ use firewatch::coalition::protocol::run::{run, Distributed, RunConfig};
 use firewatch::coalition::protocol::{Time, Timing};
 use firewatch::coalition::value::Requirement;
 use firewatch::coalition::{centralized, solver, Instance};
-use firewatch::model::mission::{ProtocolSection, Uniform};
+use firewatch::model::mission::ProtocolSection;
 use firewatch::model::{Follower, GeoOrigin, Identity, Mission, Vec2};
 use rand::{RngExt, SeedableRng};
 
@@ -128,14 +128,11 @@ fn main() -> std::io::Result<()> {
 
     let inst = synthetic(100, 5, 1_000, 11);
     let cfg = RunConfig {
+        // The methods at scale on an ideal channel (docs/medium.md: one
+        // 64 kbit/s channel cannot carry 1,100 drones over 100 km).
         link: LinkModel {
-            latency_ms: Uniform {
-                min: 5.0,
-                max: 20.0,
-            },
-            loss: 0.0,
-            duplicate: 0.0,
-            range_m: None,
+            bit_rate_bps: 1e12,
+            ..LinkModel::default()
         },
         timing: Timing::from_section(&ProtocolSection::default()),
         seed: 3,

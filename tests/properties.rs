@@ -7,7 +7,8 @@ use firewatch::coalition::protocol::run::{run, Distributed, RunConfig};
 use firewatch::coalition::protocol::{Time, Timing};
 use firewatch::coalition::value::{Requirement, Score};
 use firewatch::coalition::{centralized, Assigned, Assignment, Instance};
-use firewatch::model::mission::{ProtocolSection, Uniform};
+use firewatch::medium::GilbertElliott;
+use firewatch::model::mission::ProtocolSection;
 use firewatch::model::{Follower, GeoOrigin, Identity, Vec2};
 use proptest::prelude::*;
 use rand::{RngExt, SeedableRng};
@@ -157,13 +158,9 @@ fn greedy(inst: &Instance) -> Assignment {
 fn options(loss: f64) -> EvalOptions {
     EvalOptions {
         link: LinkModel {
-            latency_ms: Uniform {
-                min: 5.0,
-                max: 20.0,
-            },
-            loss,
+            loss: GilbertElliott::independent(loss),
             duplicate: 0.1,
-            range_m: None,
+            ..LinkModel::default()
         },
         timing: Timing::from_section(&ProtocolSection::default()),
         verify: true,
@@ -281,8 +278,14 @@ fn global_at_a_thousand_followers_costs_at_most_50_frames_each() {
         requirement,
         30.0,
     );
+    // The method's message count at scale, on an ideal channel: 1,100
+    // drones over 100 km on one 64 kbit/s channel (a SiK radio reaches a
+    // few km) would need 15 s of air for one round of identities.
     let cfg = RunConfig {
-        link: options(0.0).link,
+        link: LinkModel {
+            bit_rate_bps: 1e12,
+            ..options(0.0).link
+        },
         timing: Timing::from_section(&ProtocolSection::default()),
         seed: 3,
         limit: Time::from_secs(3600.0),
