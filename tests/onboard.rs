@@ -330,8 +330,16 @@ fn a_follower_and_its_leader_fly_their_mission_in_virtual_time() {
     // Each companion fenced its vehicle in: the field and its home, with
     // the margin, as crate::drone::fence draws it.
     for (name, items, home) in [
-        ("follower", sim.follower.vehicle.fence().items(), sim.follower.home),
-        ("leader", sim.leader.vehicle.fence().items(), sim.leader.home),
+        (
+            "follower",
+            sim.follower.vehicle.fence().items(),
+            sim.follower.home,
+        ),
+        (
+            "leader",
+            sim.leader.vehicle.fence().items(),
+            sim.leader.home,
+        ),
     ] {
         let sc = &sim.inst.scenario;
         let want = firewatch::drone::fence::mission_fence(

@@ -34,6 +34,8 @@ pub struct RadioStats {
     pub out_of_range: u64,
     /// Extra copies (duplication).
     pub duplicated: u64,
+    /// Frames dropped at their sender: the transmit queue was full.
+    pub overflow: u64,
     /// Bytes put on the air.
     pub bytes: u64,
     /// Seconds of airtime, all senders (simulated).
@@ -81,6 +83,7 @@ pub async fn serve(
             delivered: s.delivered.saturating_sub(failed),
             lost: s.lost + failed,
             out_of_range: s.out_of_range,
+            overflow: s.overflow,
             duplicated: s.duplicated,
             bytes: s.channel.bytes,
             airtime_s: s.channel.airtime_s,

@@ -407,14 +407,15 @@ impl RunReport {
         }
         let r = &self.radio;
         s += &format!(
-            "radio channel: busiest second at {:.1} s: {:.1} % airtime, {} frames; in all {:.1} s of airtime for {} bytes, frames waited {:.2} s for the channel (at most {:.3} s)\n",
+            "radio channel: busiest second at {:.1} s: {:.1} % airtime, {} frames; in all {:.1} s of airtime for {} bytes, frames waited {:.2} s for the channel (at most {:.3} s), {} dropped by a full transmit queue\n",
             r.busiest_second.start_s,
             r.busiest_second.airtime_fraction * 100.0,
             r.busiest_second.frames,
             r.airtime_s,
             r.bytes,
             r.channel_wait_s,
-            r.max_channel_wait_s
+            r.max_channel_wait_s,
+            r.overflow
         );
         for (lost, back) in &self.restorations {
             match back {

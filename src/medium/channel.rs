@@ -96,6 +96,19 @@ impl Channel {
         self.busy_until.get(node).copied().unwrap_or(Time::ZERO)
     }
 
+    /// When a frame from `from` could go on the air, no earlier than `now`,
+    /// after every transmission of the nodes in `heard` (`None`: every node).
+    pub fn free_at(&self, from: NodeId, now: Time, heard: Option<&[NodeId]>) -> Time {
+        let free = match heard {
+            None => self.latest,
+            Some(nodes) => nodes
+                .iter()
+                .map(|&n| self.busy_until(n))
+                .fold(self.busy_until(from), Time::max),
+        };
+        now.max(free)
+    }
+
     /// Put a frame of `bytes` from `from` on the air, no earlier than
     /// `now`, after every transmission of the nodes in `heard` (`None`: it
     /// hears every node). Returns (start, end).
@@ -106,14 +119,7 @@ impl Channel {
         now: Time,
         heard: Option<&[NodeId]>,
     ) -> (Time, Time) {
-        let free = match heard {
-            None => self.latest,
-            Some(nodes) => nodes
-                .iter()
-                .map(|&n| self.busy_until(n))
-                .fold(self.busy_until(from), Time::max),
-        };
-        let start = now.max(free);
+        let start = self.free_at(from, now, heard);
         let span = airtime(bytes, self.bit_rate_bps);
         let end = start + span;
         if self.busy_until.len() <= from {

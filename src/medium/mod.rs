@@ -64,6 +64,9 @@ pub struct LinkModel {
     pub range_m: Option<f64>,
     /// Air data rate of the shared channel, bits per second.
     pub bit_rate_bps: f64,
+    /// Longest wait for the channel, seconds; a frame that would wait
+    /// longer is dropped at its sender (a full transmit buffer).
+    pub tx_queue_s: f64,
 }
 
 impl LinkModel {
@@ -82,6 +85,7 @@ impl LinkModel {
             reorder: n.reorder,
             range_m: (n.radio_range_m > 0.0).then_some(n.radio_range_m),
             bit_rate_bps: n.bit_rate_bps,
+            tx_queue_s: n.tx_queue_s,
         }
     }
 }
@@ -121,6 +125,9 @@ pub struct MediumStats {
     pub out_of_range: u64,
     /// Copies that overtook an earlier frame of their pair.
     pub reordered: u64,
+    /// Frames dropped at their sender: the channel was busy for longer
+    /// than the transmit queue holds.
+    pub overflow: u64,
     /// The channel.
     pub channel: ChannelStats,
 }
@@ -257,15 +264,19 @@ impl<P: Clone> Medium<P> {
     ) {
         self.join(from);
         self.stats.frames += 1;
-        let (_, end) = match self.model.range_m {
-            None => self.channel.transmit(from, bytes_len, now, None),
-            Some(_) => {
-                let heard: Vec<NodeId> = (0..self.nodes.len())
-                    .filter(|&n| n != from && self.nodes[n].present && self.in_range(from, n))
-                    .collect();
-                self.channel.transmit(from, bytes_len, now, Some(&heard))
-            }
-        };
+        let heard: Option<Vec<NodeId>> = self.model.range_m.map(|_| {
+            (0..self.nodes.len())
+                .filter(|&n| n != from && self.nodes[n].present && self.in_range(from, n))
+                .collect()
+        });
+        let free = self.channel.free_at(from, now, heard.as_deref());
+        if free.secs() - now.secs() > self.model.tx_queue_s {
+            self.stats.overflow += 1;
+            return;
+        }
+        let (_, end) = self
+            .channel
+            .transmit(from, bytes_len, now, heard.as_deref());
         for &dest in to {
             if dest == from {
                 continue;

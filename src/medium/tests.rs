@@ -13,6 +13,7 @@ fn model() -> LinkModel {
         reorder: 0.0,
         range_m: None,
         bit_rate_bps: 64_000.0,
+        tx_queue_s: 1.0,
     }
 }
 
@@ -189,6 +190,24 @@ fn frames_queue_on_a_busy_channel_and_only_there() {
     );
     assert!(t >= on_air / 3.0);
     assert!(ch.busiest.airtime_fraction > 0.7, "{:?}", ch.busiest);
+}
+
+/// A sender whose frame would wait longer than its transmit queue holds
+/// drops it: 200 frames of 100 bytes at 64 kbit/s need 2.5 s of air; with a
+/// 1 s queue, what comes after the first second's worth is dropped.
+#[test]
+fn a_full_transmit_queue_drops_frames_at_the_sender() {
+    let mut m: Medium<u64> = Medium::new(model(), 5);
+    for k in 0..200 {
+        m.send(0, k, 100, Time::ZERO);
+    }
+    m.join(1);
+    let got = drain(&mut m);
+    let st = m.stats();
+    // 1 s of queue plus the frame on the air: 81 frames of 12.5 ms.
+    assert_eq!(st.overflow, 200 - 81, "{st:?}");
+    assert!(st.channel.max_wait_s <= 1.0 + 1e-9, "{st:?}");
+    assert!(got.iter().all(|d| d.at.secs() <= 1.0 + 0.0125 + 0.021));
 }
 
 #[test]

@@ -46,6 +46,11 @@ pub struct NetworkSection {
     /// default `AIR_SPEED` of 64 kbit/s).
     #[serde(default = "default_bit_rate")]
     pub bit_rate_bps: f64,
+    /// Longest a frame waits for the channel, seconds: a frame that would
+    /// wait longer is dropped, as a radio with a full transmit buffer drops
+    /// what its serial port brings (default 1 s).
+    #[serde(default = "default_tx_queue")]
+    pub tx_queue_s: f64,
 }
 
 impl Default for NetworkSection {
@@ -60,8 +65,13 @@ impl Default for NetworkSection {
             reorder: 0.0,
             radio_range_m: 0.0,
             bit_rate_bps: default_bit_rate(),
+            tx_queue_s: default_tx_queue(),
         }
     }
+}
+
+fn default_tx_queue() -> f64 {
+    1.0
 }
 
 fn default_latency() -> Uniform {
@@ -122,6 +132,12 @@ impl NetworkSection {
                     "must be > 0 bits per second (a SiK radio: 64000), got {}",
                     self.bit_rate_bps
                 ),
+            );
+        }
+        if !(self.tx_queue_s.is_finite() && self.tx_queue_s > 0.0) {
+            return bad(
+                "network.tx_queue_s",
+                format!("must be > 0 seconds, got {}", self.tx_queue_s),
             );
         }
         Ok(())
