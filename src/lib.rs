@@ -50,6 +50,9 @@
 //! - [`emulate`]: its IO shell: tokio tasks serving each vehicle on the ports
 //!   SITL uses.
 //! - [`report`]: pictures (PNG and SVG), GeoJSON and JSON results.
+//! - [`sim`]: `firewatch simulate`: the whole fleet (emulated vehicles,
+//!   companions, the medium) in one deterministic event loop in virtual
+//!   time, with injected faults, checked invariants and seeded campaigns.
 //! - [`shutdown`]: Ctrl-C and SIGTERM for the long-running commands.
 //! - [`cli`]: the `firewatch` subcommands, the only place that touches files,
 //!   threads and the terminal.
@@ -71,3 +74,4 @@ pub mod model;
 pub mod onboard;
 pub mod report;
 pub mod shutdown;
+pub mod sim;

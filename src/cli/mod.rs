@@ -8,6 +8,7 @@ mod montecarlo;
 mod plan;
 mod radio;
 mod run;
+mod simulate;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -36,6 +37,9 @@ enum Command {
     /// Fly a mission end to end: emulated fleet, radio medium, one companion
     /// per drone; report, pictures, GeoJSON, tlogs.
     Run(run::RunArgs),
+    /// Fly missions in one deterministic simulation (no socket, no clock),
+    /// one per seed, with injected faults and checked invariants.
+    Simulate(simulate::SimulateArgs),
     /// The swarm's radio medium as a process of its own.
     Radio(radio::RadioArgs),
     /// The onboard program of one drone: autopilot link and swarm link.
@@ -108,14 +112,20 @@ enum CliError {
 
 /// Run the command line; the process exit code.
 pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    // A campaign flies thousands of missions whose drones' warnings (refused
+    // commands, lost autopilots) are the faults it injects: errors only.
+    let default = match cli.command {
+        Command::Simulate(_) => "error",
+        _ => "warn",
+    };
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default)),
         )
         .with_writer(std::io::stderr)
         .init();
-    let cli = Cli::parse();
     let result = match cli.command {
         Command::Plan(a) => plan::run(a),
         Command::Montecarlo(a) => montecarlo::run(a),
@@ -123,6 +133,7 @@ pub fn main() -> ExitCode {
         Command::Run(a) => run::run_cmd(a),
         Command::Companion(a) => companion::run(a),
         Command::Radio(a) => radio::run(a),
+        Command::Simulate(a) => simulate::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -254,6 +254,11 @@ impl Tracker {
     pub fn last(&self) -> &BTreeMap<u8, Status> {
         &self.last
     }
+
+    /// When system `sysid` last reported, simulated seconds.
+    pub fn seen(&self, sysid: u8) -> Option<f64> {
+        self.seen.get(&sysid).copied()
+    }
 }
 
 /// One drone in the report.

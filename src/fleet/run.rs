@@ -30,7 +30,7 @@ use crate::model::{Mission, Scenario};
 /// Simulated seconds the fleet keeps flying with full coverage and every
 /// leader on station for at least one full lap (and after the last injected
 /// fault), so that a ground station sees the orbits and the loiters.
-const HOLD_AFTER_COVERAGE_S: f64 = 20.0;
+pub const HOLD_AFTER_COVERAGE_S: f64 = 20.0;
 
 /// How to fly it.
 #[derive(Debug, Clone)]

@@ -1,0 +1,183 @@
+//! `firewatch simulate`: one deterministic simulated mission per seed, on
+//! worker threads; `campaign.json`, a summary, and for every failing seed
+//! the command that replays it alone.
+
+use std::io::IsTerminal;
+use std::ops::Range;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use super::CliError;
+use crate::model::Mission;
+use crate::sim::campaign::{self, FaultPlan};
+use crate::sim::DEFAULT_LIMIT_S;
+
+/// Arguments of `firewatch simulate`.
+#[derive(Debug, clap::Args)]
+pub struct SimulateArgs {
+    /// The mission file.
+    mission: PathBuf,
+    /// Run seeds `A..B` (B excluded) or one seed `S`.
+    #[arg(long, default_value = "0..1")]
+    seeds: String,
+    /// `random` (at least 3 faults drawn per seed), or a comma-separated
+    /// list of `T:INSTANCE:KIND[:ARG]` (the kinds of `firewatch emulate
+    /// --fault` and companion, burst:S:PCT, flood:N, duplicate:PCT,
+    /// reorder:PCT); the mission's `fleet.faults` always apply.
+    #[arg(long)]
+    faults: Option<String>,
+    /// Worker threads (the results do not depend on it); default all cores.
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Stop a mission after this many simulated seconds.
+    #[arg(long, default_value_t = DEFAULT_LIMIT_S)]
+    time_limit: f64,
+    /// Output directory.
+    #[arg(long, default_value = "out/simulate")]
+    out: PathBuf,
+}
+
+fn seeds(s: &str) -> Result<Range<u64>, CliError> {
+    let bad = || CliError::Usage(format!("--seeds {s}: expected A..B (B > A) or one seed S"));
+    let r = match s.split_once("..") {
+        Some((a, b)) => {
+            a.trim().parse().map_err(|_| bad())?..b.trim().parse().map_err(|_| bad())?
+        }
+        None => {
+            let a: u64 = s.trim().parse().map_err(|_| bad())?;
+            a..a.checked_add(1).ok_or_else(bad)?
+        }
+    };
+    if r.end <= r.start {
+        return Err(bad());
+    }
+    Ok(r)
+}
+
+pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
+    let mission = Mission::load(&a.mission)?;
+    let seeds = seeds(&a.seeds)?;
+    let text = a.faults.clone().unwrap_or_else(|| "none".into());
+    let plan = match &a.faults {
+        None => FaultPlan::None,
+        Some(s) => FaultPlan::parse(s).map_err(|e| CliError::Usage(format!("--faults {e}")))?,
+    };
+    if !(a.time_limit > 0.0 && a.time_limit.is_finite()) {
+        return Err(CliError::Usage(format!(
+            "--time-limit must be > 0, got {}",
+            a.time_limit
+        )));
+    }
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("cannot create {}", a.out.display()))?;
+    let total = seeds.end - seeds.start;
+    let terminal = std::io::stderr().is_terminal();
+    let bar = if terminal {
+        let b = ProgressBar::new(total);
+        b.set_style(
+            ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} missions, {msg} {elapsed} (left {eta})",
+            )
+            .expect("static template"),
+        );
+        b.set_message("0 violations");
+        Some(b)
+    } else {
+        None
+    };
+    let violations = AtomicU64::new(0);
+    let finished = AtomicU64::new(0);
+    let done = |r: &crate::sim::SeedRecord| {
+        let v = violations.fetch_add(r.violations.len() as u64, Ordering::Relaxed)
+            + r.violations.len() as u64;
+        let k = finished.fetch_add(1, Ordering::Relaxed) + 1;
+        match &bar {
+            Some(b) => {
+                b.set_message(format!("{v} violations"));
+                b.inc(1);
+            }
+            None => eprintln!(
+                "seed {}: {}, {} violations, {:.2} s ({k}/{total} done, {v} violations so far)",
+                r.seed,
+                r.outcome,
+                r.violations.len(),
+                r.wall_s
+            ),
+        }
+    };
+    let wall = std::time::Instant::now();
+    let c = campaign::run(
+        &mission,
+        seeds.clone(),
+        &plan,
+        &text,
+        a.threads,
+        a.time_limit,
+        &done,
+    )
+    .map_err(|e| CliError::Usage(e.to_string()))?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let path = a.out.join("campaign.json");
+    let json = serde_json::to_string_pretty(&c).context("campaign to JSON")?;
+    std::fs::write(&path, json).with_context(|| format!("cannot write {}", path.display()))?;
+    let n = c.missions.len();
+    let mean = |f: &dyn Fn(&crate::sim::SeedRecord) -> Option<f64>| {
+        let v: Vec<f64> = c.missions.iter().filter_map(f).collect();
+        if v.is_empty() {
+            f64::NAN
+        } else {
+            v.iter().sum::<f64>() / v.len() as f64
+        }
+    };
+    println!(
+        "{}: {n} missions (seeds {}..{}), faults {text}: {} covered at the end, {} violations in {} missions",
+        c.mission,
+        seeds.start,
+        seeds.end,
+        c.covered,
+        c.violations.len(),
+        c.missions.iter().filter(|m| !m.violations.is_empty()).count()
+    );
+    println!(
+        "mean full coverage {:.1} s, formation {:.1} s, {:.1} frames per follower, gap to the optimum {:+.2} % (mean); {:.1} s of wall time",
+        mean(&|m| m.full_coverage_s),
+        mean(&|m| m.formation_s),
+        mean(&|m| Some(m.frames_per_follower)),
+        mean(&|m| Some(m.gap_pct)),
+        wall.elapsed().as_secs_f64()
+    );
+    let mut failing: Vec<u64> = c.violations.iter().map(|v| v.seed).collect();
+    failing.dedup();
+    for v in &c.violations {
+        println!(
+            "seed {}: {} at {:.1} s: {}",
+            v.seed, v.violation.invariant, v.violation.t_s, v.violation.message
+        );
+    }
+    for s in &failing {
+        let faults = match &a.faults {
+            Some(f) => format!(" --faults '{f}'"),
+            None => String::new(),
+        };
+        println!(
+            "replay: firewatch simulate {} --seeds {s}..{}{faults}",
+            a.mission.display(),
+            s + 1
+        );
+    }
+    println!("wrote {}", path.display());
+    if c.violations.is_empty() {
+        Ok(())
+    } else {
+        Err(CliError::Impossible(format!(
+            "{} invariant violations in {} of {n} missions",
+            c.violations.len(),
+            failing.len()
+        )))
+    }
+}

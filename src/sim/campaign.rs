@@ -1,0 +1,200 @@
+//! A campaign: one simulated mission per seed on worker threads, each under
+//! `catch_unwind` (a panic is a violation of that seed, not the end of the
+//! campaign), collected in seed order so that the result does not depend
+//! on the number of threads.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::faults::{self, SimFault};
+use super::invariants::Violation;
+use super::{simulate, SeedRecord, SimulateError};
+use crate::model::Mission;
+
+/// Which faults each mission gets (besides the mission's `fleet.faults`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum FaultPlan {
+    /// Only the mission's.
+    None,
+    /// These, in every mission.
+    Given(Vec<SimFault>),
+    /// Drawn from each seed ([`faults::random`]).
+    Random,
+}
+
+impl FaultPlan {
+    /// `random`, or a comma-separated list of fault specs.
+    pub fn parse(s: &str) -> Result<FaultPlan, String> {
+        if s == "random" {
+            return Ok(FaultPlan::Random);
+        }
+        s.split(',')
+            .filter(|p| !p.trim().is_empty())
+            .map(|p| SimFault::parse(p.trim()))
+            .collect::<Result<Vec<_>, _>>()
+            .map(FaultPlan::Given)
+    }
+
+    /// The faults of the mission with seed `seed`.
+    pub fn faults(&self, mission: &Mission, seed: u64) -> Vec<SimFault> {
+        let mut v: Vec<SimFault> = mission
+            .fleet
+            .parsed_faults()
+            .into_iter()
+            .map(|f| SimFault {
+                at_s: f.at_s,
+                instance: f.instance,
+                kind: super::SimFaultKind::Vehicle(f.kind),
+            })
+            .collect();
+        match self {
+            FaultPlan::None => {}
+            FaultPlan::Given(g) => v.extend(g.iter().copied()),
+            FaultPlan::Random => {
+                let c = mission.coalitions.count;
+                let n = mission.followers.count;
+                v.extend(faults::random(
+                    mission.mission.seed ^ seed.wrapping_mul(0x9E37_79B9_7F4A_7C15),
+                    c,
+                    n,
+                ));
+            }
+        }
+        v
+    }
+}
+
+/// A violation with its seed.
+#[derive(Debug, Clone, Serialize)]
+pub struct SeedViolation {
+    /// The seed that replays it.
+    pub seed: u64,
+    /// What failed.
+    #[serde(flatten)]
+    pub violation: Violation,
+}
+
+/// What `campaign.json` holds.
+#[derive(Debug, Clone, Serialize)]
+pub struct Campaign {
+    /// The mission's name.
+    pub mission: String,
+    /// First seed.
+    pub first_seed: u64,
+    /// One past the last seed.
+    pub end_seed: u64,
+    /// `none`, `random` or the spec given.
+    pub faults: String,
+    /// Missions whose coverage was full at the end.
+    pub covered: usize,
+    /// One line per seed, in seed order.
+    pub missions: Vec<SeedRecord>,
+    /// Every violation, by seed.
+    pub violations: Vec<SeedViolation>,
+}
+
+/// One seed, a panic caught and reported as its violation.
+pub fn run_seed(
+    mission: &Mission,
+    seed: u64,
+    plan: &FaultPlan,
+    limit_s: f64,
+) -> Result<SeedRecord, SimulateError> {
+    let faults = plan.faults(mission, seed);
+    let wall = std::time::Instant::now();
+    match catch_unwind(AssertUnwindSafe(|| {
+        simulate(mission, seed, &faults, limit_s)
+    })) {
+        Ok(r) => r.map(|o| o.record),
+        Err(p) => {
+            let msg = p
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "a panic".into());
+            Ok(SeedRecord {
+                seed,
+                outcome: "panic".into(),
+                end_s: 0.0,
+                full_coverage_s: None,
+                formation_s: None,
+                frames_per_follower: 0.0,
+                covered: 0,
+                places: mission.coalitions.count * mission.coalitions.sectors,
+                flown_assignment_m: 0.0,
+                centralized_m: 0.0,
+                gap_pct: 0.0,
+                faults,
+                violations: vec![Violation {
+                    invariant: "no-panic",
+                    message: format!("panicked: {msg}"),
+                    t_s: 0.0,
+                }],
+                closest: None,
+                wall_s: wall.elapsed().as_secs_f64(),
+            })
+        }
+    }
+}
+
+/// Seeds `seeds` of `mission` on `threads` worker threads (0: all cores);
+/// `done` is called after each mission with its record.
+pub fn run(
+    mission: &Mission,
+    seeds: std::ops::Range<u64>,
+    plan: &FaultPlan,
+    plan_text: &str,
+    threads: usize,
+    limit_s: f64,
+    done: &(dyn Fn(&SeedRecord) + Sync),
+) -> Result<Campaign, CampaignError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(CampaignError::Threads)?;
+    let records: Result<Vec<SeedRecord>, SimulateError> = pool.install(|| {
+        seeds
+            .clone()
+            .into_par_iter()
+            .map(|s| {
+                let r = run_seed(mission, s, plan, limit_s);
+                if let Ok(r) = &r {
+                    done(r);
+                }
+                r
+            })
+            .collect()
+    });
+    let missions = records?;
+    let violations = missions
+        .iter()
+        .flat_map(|m| {
+            m.violations.iter().map(|v| SeedViolation {
+                seed: m.seed,
+                violation: v.clone(),
+            })
+        })
+        .collect();
+    Ok(Campaign {
+        mission: mission.mission.name.clone(),
+        first_seed: seeds.start,
+        end_seed: seeds.end,
+        faults: plan_text.to_owned(),
+        covered: missions.iter().filter(|m| m.outcome == "covered").count(),
+        missions,
+        violations,
+    })
+}
+
+/// Why a campaign could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum CampaignError {
+    /// The worker threads did not start.
+    #[error("cannot start worker threads: {0}")]
+    Threads(rayon::ThreadPoolBuildError),
+    /// A mission could not be simulated.
+    #[error(transparent)]
+    Simulate(#[from] SimulateError),
+}

@@ -1,0 +1,503 @@
+//! The world of one simulated mission: the mission's emulated vehicles
+//! (the pure personalities of [`crate::emulator`], built from the specs of
+//! [`crate::emulate::mission::vehicles`] with the boot the tokio shell
+//! gives them), one [`Companion`] per drone, one [`Medium`] carrying the
+//! swarm datagrams, and the runner's coverage tracker and separation watch,
+//! all stepped by one event loop in virtual time. Autopilot frames cross
+//! between vehicle and companion as MAVLink 2 bytes through a deframer, as
+//! over a socket. No socket, clock or thread: the same mission, seed and
+//! faults give the same world.
+
+use std::collections::VecDeque;
+use std::rc::Rc;
+use std::sync::Arc;
+use std::time::Duration;
+
+use mavlink::dialects::ardupilotmega::MavMessage;
+use mavlink::{MavHeader, MavlinkVersion};
+use rand::rngs::ChaCha8Rng;
+use rand::{RngExt, SeedableRng};
+
+use super::faults::{SimFault, SimFaultKind};
+use super::invariants::Checks;
+use crate::coalition::protocol::{Time, Timing};
+use crate::coalition::Instance;
+use crate::drone::{Flight, Role};
+use crate::emulate::mission as fleet_of;
+use crate::emulate::Profile;
+use crate::emulator::arducopter::ArduCopter;
+use crate::emulator::arduplane::ArduPlane;
+use crate::emulator::boot::{Boot, Family};
+use crate::emulator::px4::Px4;
+use crate::emulator::{Link, Vehicle, VehicleFault};
+use crate::fleet::observe::SwarmObserver;
+use crate::fleet::report::Tracker;
+use crate::link::signing::Timestamp;
+use crate::link::swarm::SwarmIds;
+use crate::link::Deframer;
+use crate::medium::{LinkModel, Medium};
+use crate::model::fault::FaultKind;
+use crate::model::separation::{Fix, Separation};
+use crate::model::{Mission, Scenario};
+use crate::onboard::{Companion, Config, Outgoing};
+
+/// How often the runner's tracker ticks and the end is decided, simulated s.
+pub const TICK_S: f64 = 0.2;
+
+/// The medium node of the flood's sender (no drone has system id 0).
+const FLOOD_NODE: usize = 0;
+
+/// Replayed frames are at least this old, simulated seconds.
+const REPLAY_AGE_S: f64 = 5.0;
+
+/// The signing timestamp at simulated time 0 (2025-06-15 14:26:40 UTC).
+fn stamp_base() -> Timestamp {
+    Timestamp::from_unix(Duration::from_secs(1_750_000_000))
+}
+
+/// A swarm datagram on the medium.
+#[derive(Clone)]
+pub(super) struct Datagram {
+    bytes: Rc<Vec<u8>>,
+    /// Injected by the flood (forged, replayed or truncated).
+    flood: bool,
+}
+
+/// One drone: its vehicle, its companion and the link between them.
+pub(super) struct Drone {
+    pub(super) sysid: u8,
+    pub(super) vehicle: Box<dyn Vehicle>,
+    /// `None` once it died.
+    pub(super) companion: Option<Companion>,
+    deframer: Deframer<MavMessage>,
+    seq: u8,
+    link_down_until: f64,
+    link_loss: f64,
+    buf: Vec<u8>,
+}
+
+/// Why a world could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum WorldError {
+    /// A drone of the mission is not emulated (`fleet.endpoints`).
+    #[error("fleet.endpoints: instance {0} is a real vehicle; a simulation emulates every drone")]
+    RealEndpoint(usize),
+    /// A fault names an instance the fleet does not have.
+    #[error("fault {fault}: the fleet has instances 0..{instances}")]
+    FaultInstance {
+        /// The fault.
+        fault: String,
+        /// Instances.
+        instances: usize,
+    },
+    /// A companion has no system id in the fleet's numbering.
+    #[error(transparent)]
+    Addr(#[from] crate::link::swarm::AddrError),
+}
+
+/// One mission in virtual time.
+pub struct World {
+    pub(super) now: f64,
+    pub(super) inst: Arc<Instance>,
+    pub(super) drones: Vec<Drone>,
+    pub(super) medium: Medium<Datagram>,
+    pub(super) tracker: Tracker,
+    pub(super) separation: Separation,
+    pub(super) observer: SwarmObserver,
+    pub(super) checks: Checks,
+    pending: VecDeque<SimFault>,
+    /// Swarm loss bursts: (until, loss).
+    bursts: Vec<(f64, f64)>,
+    /// Genuine datagrams sent, for the flood to replay and cut.
+    recent: VecDeque<(f64, Rc<Vec<u8>>)>,
+    rng: ChaCha8Rng,
+    next_tick: f64,
+    pub(super) last_fault_s: f64,
+}
+
+fn mix(a: u64, b: u64) -> u64 {
+    // splitmix64 of the pair: seeds that differ in one bit draw apart.
+    let mut z = a ^ b.rotate_left(32) ^ 0x9E37_79B9_7F4A_7C15;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+impl World {
+    /// The world of `mission` for run seed `seed` with `faults` injected.
+    pub fn new(mission: &Mission, seed: u64, faults: &[SimFault]) -> Result<World, WorldError> {
+        if let Some((&i, _)) = mission.fleet.real_endpoints().iter().next() {
+            return Err(WorldError::RealEndpoint(i));
+        }
+        let scenario = Scenario::generate(mission, mission.mission.seed);
+        let inst = Arc::new(Instance::build(mission, scenario));
+        let c = inst.coalitions.len();
+        let specs = fleet_of::vehicles(mission, &inst.scenario);
+        if let Some(f) = faults
+            .iter()
+            .find(|f| !f.is_swarm() && f.instance >= specs.len())
+        {
+            return Err(WorldError::FaultInstance {
+                fault: f.to_string(),
+                instances: specs.len(),
+            });
+        }
+        let world_seed = mix(mission.mission.seed, seed);
+        let mut model = LinkModel::from_section(&mission.network);
+        for f in faults {
+            match f.kind {
+                SimFaultKind::Duplicate(p) => model.duplicate = model.duplicate.max(p),
+                SimFaultKind::Reorder(p) => model.reorder = model.reorder.max(p),
+                _ => {}
+            }
+        }
+        let mut medium = Medium::new(model, world_seed);
+        let ids = SwarmIds::new(c as u16);
+        let cfg = |role| Config {
+            role,
+            instance: inst.clone(),
+            timing: Timing::from_section(&mission.protocol),
+            flight: Flight::from_mission(mission),
+            key: crate::fleet::run::run_key(mission.mission.seed),
+            ids: ids.clone(),
+        };
+        let mut drones = Vec::new();
+        for spec in &specs {
+            let i = spec.instance;
+            let sysid = (i % 255 + 1) as u8;
+            let ardupilot = Boot::of(mission.fleet.emulator_boot, Family::ArduPilot);
+            let vehicle: Box<dyn Vehicle> = match spec.profile {
+                Profile::Arducopter => Box::new(
+                    ArduCopter::new(sysid, spec.home, spec.flight_time_s, 0.0).with_boot(ardupilot),
+                ),
+                Profile::Arduplane => Box::new(
+                    ArduPlane::new(sysid, spec.home, spec.flight_time_s, 0.0).with_boot(ardupilot),
+                ),
+                Profile::Px4 => Box::new(
+                    Px4::new(sysid, spec.home, spec.flight_time_s, 0.0)
+                        .with_boot(Boot::of(mission.fleet.emulator_boot, Family::Px4)),
+                ),
+            };
+            let role = if i < c {
+                Role::Leader(i)
+            } else {
+                Role::Follower(i - c)
+            };
+            let companion = Companion::new(&cfg(role), 0.0, stamp_base())?;
+            medium.join(sysid as usize);
+            drones.push(Drone {
+                sysid,
+                vehicle,
+                companion: Some(companion),
+                deframer: Deframer::new(),
+                seq: 0,
+                link_down_until: f64::NEG_INFINITY,
+                link_loss: 0.0,
+                buf: Vec::with_capacity(300),
+            });
+        }
+        let mut faults: Vec<SimFault> = faults.to_vec();
+        faults.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
+        let last_fault_s = faults.iter().map(|f| f.at_s).fold(0.0, f64::max);
+        Ok(World {
+            now: 0.0,
+            tracker: Tracker::new(&inst),
+            separation: Separation::new(mission.fleet.separation_m),
+            observer: SwarmObserver::new(ids),
+            checks: Checks::default(),
+            inst,
+            drones,
+            medium,
+            pending: faults.into(),
+            bursts: Vec::new(),
+            recent: VecDeque::new(),
+            rng: ChaCha8Rng::seed_from_u64(mix(world_seed, 1)),
+            next_tick: 0.0,
+            last_fault_s,
+        })
+    }
+
+    /// The placed instance.
+    pub fn instance(&self) -> &Arc<Instance> {
+        &self.inst
+    }
+
+    /// Simulated time now.
+    pub fn now(&self) -> f64 {
+        self.now
+    }
+
+    /// When anything is next due.
+    fn next_event(&self) -> f64 {
+        let mut t = self.next_tick;
+        if let Some(f) = self.pending.front() {
+            t = t.min(f.at_s);
+        }
+        if let Some(m) = self.medium.poll_timeout() {
+            t = t.min(m.secs());
+        }
+        for d in &self.drones {
+            if d.vehicle.alive() {
+                t = t.min(d.vehicle.next_wakeup());
+            }
+            if let Some(c) = d.companion.as_ref().and_then(|c| c.poll_timeout()) {
+                t = t.min(c);
+            }
+        }
+        t
+    }
+
+    /// One pass: everything due by the next event time. Returns false once
+    /// the tracker says the mission is done (or `limit_s` passed).
+    pub fn step(&mut self, limit_s: f64) -> bool {
+        let next = self.next_event();
+        // What is due now was handled in the last pass.
+        let now = next.max(self.now + 1e-3);
+        self.checks.time(self.now, now);
+        self.now = now;
+        while self.pending.front().is_some_and(|f| f.at_s <= now) {
+            let f = self.pending.pop_front().expect("a fault is due");
+            self.apply(f, now);
+        }
+        for i in 0..self.drones.len() {
+            if self.drones[i].vehicle.alive() && self.drones[i].vehicle.next_wakeup() <= now {
+                self.step_vehicle(i, now);
+            }
+            let due = self.drones[i]
+                .companion
+                .as_ref()
+                .and_then(|c| c.poll_timeout())
+                .is_some_and(|t| t <= now);
+            if due {
+                if let Some(c) = self.drones[i].companion.as_mut() {
+                    c.handle_timeout(now);
+                }
+                self.flush(i, now);
+            }
+        }
+        let t = Time::from_secs(now);
+        while let Some(d) = self.medium.poll_deliver(t) {
+            self.deliver(d.from, d.to, d.payload, now);
+        }
+        if now >= self.next_tick {
+            self.next_tick = now + TICK_S;
+            self.tracker.tick(now);
+            let inst = self.inst.clone();
+            self.checks.tick(&inst, &self.tracker, now);
+            let held = |since: Option<f64>| {
+                since.is_some_and(|t| now >= t + crate::fleet::run::HOLD_AFTER_COVERAGE_S)
+            };
+            let done = held(self.tracker.full_since)
+                && self.tracker.leaders_lapped()
+                && now >= self.last_fault_s + crate::fleet::run::HOLD_AFTER_COVERAGE_S;
+            if done || now >= limit_s {
+                return false;
+            }
+        }
+        true
+    }
+
+    fn apply(&mut self, f: SimFault, now: f64) {
+        tracing::debug!(fault = %f, now, "fault injected");
+        match f.kind {
+            SimFaultKind::Vehicle(k) => {
+                let Some(d) = self
+                    .drones
+                    .iter_mut()
+                    .find(|d| d.sysid as usize == f.instance % 255 + 1)
+                else {
+                    return;
+                };
+                match k {
+                    FaultKind::LinkDown(s) => d.link_down_until = f.at_s + s,
+                    FaultKind::Loss(p) => d.link_loss = p,
+                    FaultKind::Die => d.vehicle.inject_fault(VehicleFault::Die),
+                    FaultKind::BatteryDrain(x) => {
+                        d.vehicle.inject_fault(VehicleFault::BatteryDrain(x))
+                    }
+                    FaultKind::GpsLost => d.vehicle.inject_fault(VehicleFault::GpsLost),
+                }
+            }
+            SimFaultKind::CompanionDies => {
+                if let Some(d) = self.drones.get_mut(f.instance) {
+                    d.companion = None;
+                    self.medium.leave(d.sysid as usize);
+                }
+            }
+            SimFaultKind::SwarmBurst { secs, loss } => self.bursts.push((f.at_s + secs, loss)),
+            SimFaultKind::Flood { frames } => self.flood(frames, now),
+            SimFaultKind::Duplicate(_) | SimFaultKind::Reorder(_) => {}
+        }
+    }
+
+    /// Forged (a genuine frame with another signature), replayed (a genuine
+    /// frame at least [`REPLAY_AGE_S`] old) and truncated frames on the air.
+    fn flood(&mut self, frames: u32, now: f64) {
+        if self.recent.is_empty() {
+            return;
+        }
+        let t = Time::from_secs(now);
+        for _ in 0..frames {
+            let k = self.rng.random_range(0..self.recent.len());
+            let g = self.recent[k].1.clone();
+            let bytes = match self.rng.random_range(0..3u8) {
+                0 => {
+                    let mut b = g.to_vec();
+                    let n = b.len();
+                    for x in &mut b[n.saturating_sub(6)..] {
+                        *x = self.rng.random();
+                    }
+                    b
+                }
+                1 => match self.recent.iter().rev().find(|r| r.0 <= now - REPLAY_AGE_S) {
+                    Some(r) => r.1.to_vec(),
+                    None => continue,
+                },
+                _ => g[..self.rng.random_range(1..g.len().max(2))].to_vec(),
+            };
+            let len = bytes.len();
+            let d = Datagram {
+                bytes: Rc::new(bytes),
+                flood: true,
+            };
+            self.medium.send(FLOOD_NODE, d, len, t);
+        }
+    }
+
+    /// Step vehicle `i` and hand its frames to its companion as bytes.
+    fn step_vehicle(&mut self, i: usize, now: f64) {
+        let origin = self.inst.scenario.origin;
+        let d = &mut self.drones[i];
+        d.vehicle.advance(now);
+        let mut got = false;
+        while let Some((to, msg)) = d.vehicle.next_frame() {
+            if matches!(to, Link::Only(l) if l != 0) {
+                continue;
+            }
+            if let MavMessage::GLOBAL_POSITION_INT(p) = &msg {
+                let fix = Fix::from_global_position_int(
+                    &origin,
+                    now,
+                    p.lat,
+                    p.lon,
+                    p.alt,
+                    p.relative_alt,
+                );
+                self.separation.observe(d.sysid, fix);
+                if d.companion.is_some() {
+                    let pos = origin.to_local(p.lat as f64 * 1e-7, p.lon as f64 * 1e-7);
+                    self.medium.set_position(d.sysid as usize, pos);
+                }
+            }
+            if now < d.link_down_until || (d.link_loss > 0.0 && self.rng.random_bool(d.link_loss)) {
+                continue;
+            }
+            let header = MavHeader {
+                system_id: d.sysid as _,
+                component_id: 1,
+                sequence: d.seq,
+            };
+            d.seq = d.seq.wrapping_add(1);
+            d.buf.clear();
+            if mavlink::write_versioned_msg(&mut d.buf, MavlinkVersion::V2, header, &msg).is_err() {
+                continue;
+            }
+            d.deframer.push(&d.buf);
+            for (h, _, m) in d.deframer.by_ref() {
+                if let Some(c) = d.companion.as_mut() {
+                    c.handle_autopilot(&h, &m, now);
+                    got = true;
+                }
+            }
+        }
+        if got {
+            self.flush(i, now);
+        }
+    }
+
+    /// What companion `i` has to send: frames to its vehicle (as bytes),
+    /// datagrams onto the medium, statuses to the tracker.
+    fn flush(&mut self, i: usize, now: f64) {
+        let t = Time::from_secs(now);
+        let d = &mut self.drones[i];
+        let Some(c) = d.companion.as_mut() else {
+            return;
+        };
+        while let Some(out) = c.poll_transmit() {
+            match out {
+                Outgoing::Autopilot(h, m) => {
+                    if !d.vehicle.alive()
+                        || now < d.link_down_until
+                        || (d.link_loss > 0.0 && self.rng.random_bool(d.link_loss))
+                    {
+                        continue;
+                    }
+                    d.buf.clear();
+                    if mavlink::write_versioned_msg(&mut d.buf, MavlinkVersion::V2, h, &m).is_err()
+                    {
+                        continue;
+                    }
+                    d.deframer.push(&d.buf);
+                    for (h, _, m) in d.deframer.by_ref() {
+                        d.vehicle.on_frame(0, &h, &m, now);
+                    }
+                }
+                Outgoing::Swarm(bytes) => {
+                    let before = self.observer.leader_to_leader;
+                    self.observer.observe(&bytes);
+                    if self.observer.leader_to_leader > before {
+                        self.checks.leader_to_leader(d.sysid, now);
+                    }
+                    let bytes = Rc::new(bytes);
+                    if self.recent.len() == 256 {
+                        self.recent.pop_front();
+                    }
+                    self.recent.push_back((now, bytes.clone()));
+                    let len = bytes.len();
+                    self.medium.send(
+                        d.sysid as usize,
+                        Datagram {
+                            bytes,
+                            flood: false,
+                        },
+                        len,
+                        t,
+                    );
+                }
+            }
+        }
+        while let Some(s) = c.poll_status() {
+            self.tracker.observe(&self.inst, now, d.sysid, s);
+        }
+    }
+
+    /// A datagram off the medium into its receiver's companion.
+    fn deliver(&mut self, _from: usize, to: usize, d: Datagram, now: f64) {
+        self.bursts.retain(|b| b.0 > now);
+        let loss = self.bursts.iter().map(|b| b.1).fold(0.0, f64::max);
+        if loss > 0.0 && self.rng.random_bool(loss) {
+            return;
+        }
+        let Some(i) = self.drones.iter().position(|x| x.sysid as usize == to) else {
+            return;
+        };
+        let Some(c) = self.drones[i].companion.as_mut() else {
+            return;
+        };
+        let before = c.counters();
+        c.handle_swarm(&d.bytes, now);
+        if d.flood {
+            let after = c.counters();
+            if after.received > before.received {
+                let sysid = self.drones[i].sysid;
+                self.checks.forged_accepted(sysid, now);
+            }
+        }
+        self.flush(i, now);
+    }
+
+    /// Frames leader-to-leader seen, follower negotiation frames.
+    pub(super) fn observer(&self) -> &SwarmObserver {
+        &self.observer
+    }
+}
