@@ -13,7 +13,6 @@ use indicatif::{ProgressBar, ProgressStyle};
 use super::CliError;
 use crate::model::Mission;
 use crate::sim::campaign::{self, FaultPlan};
-use crate::sim::DEFAULT_LIMIT_S;
 
 /// Arguments of `firewatch simulate`.
 #[derive(Debug, clap::Args)]
@@ -32,9 +31,10 @@ pub struct SimulateArgs {
     /// Worker threads (the results do not depend on it); default all cores.
     #[arg(long, default_value_t = 0)]
     threads: usize,
-    /// Stop a mission after this many simulated seconds.
-    #[arg(long, default_value_t = DEFAULT_LIMIT_S)]
-    time_limit: f64,
+    /// Stop a mission after this many simulated seconds (default the
+    /// mission's `mission.mission_time_s`).
+    #[arg(long)]
+    time_limit: Option<f64>,
     /// Output directory.
     #[arg(long, default_value = "out/simulate")]
     out: PathBuf,
@@ -65,10 +65,12 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
         None => FaultPlan::None,
         Some(s) => FaultPlan::parse(s).map_err(|e| CliError::Usage(format!("--faults {e}")))?,
     };
-    if !(a.time_limit > 0.0 && a.time_limit.is_finite()) {
+    let limit_s = a
+        .time_limit
+        .unwrap_or_else(|| crate::sim::default_limit_s(&mission));
+    if !(limit_s > 0.0 && limit_s.is_finite()) {
         return Err(CliError::Usage(format!(
-            "--time-limit must be > 0, got {}",
-            a.time_limit
+            "--time-limit must be > 0, got {limit_s}"
         )));
     }
     std::fs::create_dir_all(&a.out)
@@ -115,7 +117,7 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
         &plan,
         &text,
         a.threads,
-        a.time_limit,
+        limit_s,
         &done,
     )
     .map_err(|e| CliError::Usage(e.to_string()))?;

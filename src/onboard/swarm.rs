@@ -65,12 +65,16 @@ pub struct SwarmCounters {
     pub verify: VerifyStats,
     /// Signed frames whose content did not decode into a message.
     pub undecodable: u64,
+    /// Signed frames from this drone's own system id: an echo, or its own
+    /// frames replayed (its verifier keeps no stream of its own frames, so
+    /// they would pass as new).
+    pub own: u64,
 }
 
 impl SwarmCounters {
     /// Frames dropped for any reason.
     pub fn rejected(&self) -> u64 {
-        self.deframe.total_bad() + self.verify.dropped() + self.undecodable
+        self.deframe.total_bad() + self.verify.dropped() + self.undecodable + self.own
     }
 }
 
@@ -162,9 +166,14 @@ impl SwarmEndpoint {
         let mut got = Vec::new();
         let ids = &mut self.ids;
         let counters = &mut self.counters;
+        let own = self.sysid;
         // `feed` ends the datagram with the deframer's `finish()`.
         self.verifier
             .feed(&mut self.deframer, datagram, ts, |(h, _, msg), _sig| {
+                if h.system_id as u8 == own {
+                    counters.own += 1;
+                    return;
+                }
                 match ids.decode(h.system_id as u8, &msg) {
                     Ok(Some(r)) => {
                         counters.received += 1;

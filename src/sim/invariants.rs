@@ -92,10 +92,11 @@ impl Checks {
     }
 
     /// A flooded frame reached the negotiation of system `sysid`.
-    pub fn forged_accepted(&mut self, sysid: u8, now: f64) {
+    pub fn forged_accepted(&mut self, sysid: u8, from: Option<u8>, now: f64) {
+        let from = from.map_or("no system".to_owned(), |f| format!("system {f}"));
         self.push(
             "forged-never-negotiates",
-            format!("a flooded frame reached the negotiation of system {sysid}"),
+            format!("a flooded frame (header of {from}) reached the negotiation of system {sysid}"),
             now,
         );
     }

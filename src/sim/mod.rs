@@ -27,9 +27,12 @@ pub use faults::{SimFault, SimFaultKind};
 pub use invariants::Violation;
 pub use world::{World, WorldError};
 
-/// Simulated seconds a mission may fly before it is stopped (the end is
-/// normally decided much earlier by the coverage tracker).
-pub const DEFAULT_LIMIT_S: f64 = 1500.0;
+/// The simulated seconds a mission may fly before it is stopped: the
+/// mission's `mission.mission_time_s` (the end is normally decided much
+/// earlier by the coverage tracker).
+pub fn default_limit_s(mission: &Mission) -> f64 {
+    mission.mission.mission_time_s
+}
 
 /// What one mission gave.
 #[derive(Debug, Clone)]
@@ -185,10 +188,16 @@ pub fn simulate(
         0.0
     };
     if faults.is_empty() {
-        if !report.goal_met || flown.len() < places {
+        // The optimum fills what the fleet can fill (all places when
+        // enough followers are eligible).
+        let can = centralized.filled();
+        if flown.len() < can {
             w.checks.push_end(
                 "full-coverage-at-optimum",
-                format!("without faults, {} of {places} places covered", flown.len()),
+                format!(
+                    "without faults, {} of {places} places covered, the optimum fills {can}",
+                    flown.len()
+                ),
                 now,
             );
         } else if gap.abs() > invariants::OPTIMUM_TOLERANCE {

@@ -69,6 +69,9 @@ pub(super) struct Drone {
     pub(super) vehicle: Box<dyn Vehicle>,
     /// `None` once it died.
     pub(super) companion: Option<Companion>,
+    /// The companion's `poll_timeout` after its last call (only its
+    /// `handle_*` calls change it).
+    wake: f64,
     deframer: Deframer<MavMessage>,
     seq: u8,
     link_down_until: f64,
@@ -113,6 +116,18 @@ pub struct World {
     rng: ChaCha8Rng,
     next_tick: f64,
     pub(super) last_fault_s: f64,
+    /// Followers no fault has disabled.
+    live: Vec<usize>,
+    /// The places they can fill (all of them in a fleet with enough
+    /// eligible followers), and since when that many have been covered.
+    target: usize,
+    enough_since: Option<f64>,
+}
+
+/// The scenario of run seed `seed`: the mission's seed plus it, as
+/// `montecarlo` numbers its scenarios.
+pub fn scenario_seed(mission: &Mission, seed: u64) -> u64 {
+    mission.mission.seed.wrapping_add(seed)
 }
 
 fn mix(a: u64, b: u64) -> u64 {
@@ -129,7 +144,9 @@ impl World {
         if let Some((&i, _)) = mission.fleet.real_endpoints().iter().next() {
             return Err(WorldError::RealEndpoint(i));
         }
-        let scenario = Scenario::generate(mission, mission.mission.seed);
+        // Seed 0 flies the mission's own scenario; seed s the one
+        // `montecarlo` draws as its scenario s.
+        let scenario = Scenario::generate(mission, scenario_seed(mission, seed));
         let inst = Arc::new(Instance::build(mission, scenario));
         let c = inst.coalitions.len();
         let specs = fleet_of::vehicles(mission, &inst.scenario);
@@ -188,6 +205,7 @@ impl World {
             drones.push(Drone {
                 sysid,
                 vehicle,
+                wake: companion.poll_timeout().unwrap_or(f64::INFINITY),
                 companion: Some(companion),
                 deframer: Deframer::new(),
                 seq: 0,
@@ -199,7 +217,12 @@ impl World {
         let mut faults: Vec<SimFault> = faults.to_vec();
         faults.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
         let last_fault_s = faults.iter().map(|f| f.at_s).fold(0.0, f64::max);
+        let live: Vec<usize> = (0..inst.followers().len()).collect();
+        let target = super::invariants::fillable(&inst, &live);
         Ok(World {
+            live,
+            target,
+            enough_since: None,
             now: 0.0,
             tracker: Tracker::new(&inst),
             separation: Separation::new(mission.fleet.separation_m),
@@ -240,9 +263,7 @@ impl World {
             if d.vehicle.alive() {
                 t = t.min(d.vehicle.next_wakeup());
             }
-            if let Some(c) = d.companion.as_ref().and_then(|c| c.poll_timeout()) {
-                t = t.min(c);
-            }
+            t = t.min(d.wake);
         }
         t
     }
@@ -263,12 +284,7 @@ impl World {
             if self.drones[i].vehicle.alive() && self.drones[i].vehicle.next_wakeup() <= now {
                 self.step_vehicle(i, now);
             }
-            let due = self.drones[i]
-                .companion
-                .as_ref()
-                .and_then(|c| c.poll_timeout())
-                .is_some_and(|t| t <= now);
-            if due {
+            if self.drones[i].wake <= now {
                 if let Some(c) = self.drones[i].companion.as_mut() {
                     c.handle_timeout(now);
                 }
@@ -287,7 +303,14 @@ impl World {
             let held = |since: Option<f64>| {
                 since.is_some_and(|t| now >= t + crate::fleet::run::HOLD_AFTER_COVERAGE_S)
             };
-            let done = held(self.tracker.full_since)
+            // As `firewatch run` decides (full coverage held), or every place
+            // the live followers can fill covered for as long.
+            if self.tracker.flown().len() >= self.target {
+                self.enough_since.get_or_insert(now);
+            } else {
+                self.enough_since = None;
+            }
+            let done = (held(self.tracker.full_since) || held(self.enough_since))
                 && self.tracker.leaders_lapped()
                 && now >= self.last_fault_s + crate::fleet::run::HOLD_AFTER_COVERAGE_S;
             if done || now >= limit_s {
@@ -299,6 +322,11 @@ impl World {
 
     fn apply(&mut self, f: SimFault, now: f64) {
         tracing::debug!(fault = %f, now, "fault injected");
+        let c = self.inst.coalitions.len();
+        if f.disables() && f.instance >= c {
+            self.live.retain(|&j| j != f.instance - c);
+            self.target = super::invariants::fillable(&self.inst, &self.live);
+        }
         match f.kind {
             SimFaultKind::Vehicle(k) => {
                 let Some(d) = self
@@ -321,6 +349,7 @@ impl World {
             SimFaultKind::CompanionDies => {
                 if let Some(d) = self.drones.get_mut(f.instance) {
                     d.companion = None;
+                    d.wake = f64::INFINITY;
                     self.medium.leave(d.sysid as usize);
                 }
             }
@@ -469,6 +498,7 @@ impl World {
         while let Some(s) = c.poll_status() {
             self.tracker.observe(&self.inst, now, d.sysid, s);
         }
+        d.wake = c.poll_timeout().unwrap_or(f64::INFINITY);
     }
 
     /// A datagram off the medium into its receiver's companion.
@@ -490,7 +520,8 @@ impl World {
             let after = c.counters();
             if after.received > before.received {
                 let sysid = self.drones[i].sysid;
-                self.checks.forged_accepted(sysid, now);
+                let from = crate::fleet::radio::frame_sysid(&d.bytes);
+                self.checks.forged_accepted(sysid, from, now);
             }
         }
         self.flush(i, now);
