@@ -291,3 +291,26 @@ fn a_drones_own_frames_replayed_by_a_flood_never_reach_its_negotiation() {
         .collect();
     assert!(forged.is_empty(), "{forged:?}");
 }
+
+#[test]
+fn bad_seeds_and_faults_exit_2_naming_the_option() {
+    let m = path("tests/missions/gcs_small.toml");
+    for (args, says) in [
+        (vec!["--seeds", "5..3"], "--seeds 5..3"),
+        (vec!["--seeds", "x"], "--seeds x"),
+        (vec!["--faults", "10:1:explode"], "--faults 10:1:explode"),
+        (vec!["--faults", "10:99:die"], "fault 10:99:die"),
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_firewatch"))
+            .arg("simulate")
+            .arg(&m)
+            .args(&args)
+            .arg("--out")
+            .arg(scratch("bad"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
+}
