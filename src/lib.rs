@@ -13,10 +13,11 @@
 //! of threads.
 //!
 //! - [`model`]: geometry (local east/north metres with a WGS84 origin), the
-//!   standard atmosphere, the mission file, the fire zone (drawn from the
-//!   seed or read from a GeoJSON perimeter) and its growth, the fleet and
-//!   its identity vectors `I = [p, r]`, and the random scenario drawn from a
-//!   mission and a seed.
+//!   standard atmosphere, the mission file (with its roster of drones), the
+//!   fire zone (drawn from the seed or read from a GeoJSON perimeter) and its
+//!   growth, the fleet and its identity vectors `I = [p, r]`, the random
+//!   scenario drawn from a mission and a seed, and the separation between
+//!   airborne vehicles.
 //! - [`coalition`]: leader placement, sectors, requirements and the coalition
 //!   value `v(C)`, the allocation problem, the exact centralized optimum, and the
 //!   two distributed methods (`paper`, `auction`) as sans-IO state machines
@@ -38,7 +39,8 @@
 //! - [`autopilot`]: the companion's autopilot adapter: intents to MAVLink for
 //!   ArduCopter, ArduPlane and PX4, telemetry to a vehicle state, pure.
 //! - [`drone`]: a drone's onboard logic, pure: its negotiation machine, the
-//!   intents that follow from it, member replacement, leader succession.
+//!   intents that follow from it, member replacement, leader succession,
+//!   its altitude band and the fence it gives its autopilot.
 //! - [`onboard`]: a drone's companion as a sans-IO machine: adapter, drone,
 //!   status timer and the swarm endpoint (sign, verify, deframe, decode),
 //!   frames in and out with `now` a parameter, so a simulation can step it
