@@ -11,9 +11,8 @@
 use mavlink::dialects::ardupilotmega::{MavResult, MavSeverity};
 
 use super::{mode, ArduCopter};
-use crate::emulator::fence::breach::TYPE_POLYGON;
-use crate::emulator::fence::breach::{fence_names, Limits, TYPE_ALT_MAX, TYPE_CIRCLE};
-use crate::emulator::fence::{zones, FenceAction};
+use crate::emulator::fence::breach::{ardupilot_fence_present, fence_names, Limits};
+use crate::emulator::fence::FenceAction;
 use crate::model::Vec2;
 
 impl ArduCopter {
@@ -24,9 +23,7 @@ impl ArduCopter {
 
     /// MAV_CMD_DO_FENCE_ENABLE.
     pub(super) fn fence_command(&mut self, p1: f32) -> MavResult {
-        let configured = self.params.get("FENCE_TYPE") as i32 as u8;
-        let present = configured & (TYPE_ALT_MAX | TYPE_CIRCLE) != 0
-            || (configured & TYPE_POLYGON != 0 && !self.fence.items().is_empty());
+        let present = ardupilot_fence_present(&self.params, &self.fence);
         let param = self.params.get("FENCE_ENABLE");
         self.fence_switch.command(p1, param, present)
     }
@@ -41,20 +38,8 @@ impl ArduCopter {
             self.fence_monitor.clear();
             return;
         }
-        if self.fence_zones.0 != self.fence.generation() {
-            self.fence_zones = (
-                self.fence.generation(),
-                zones(self.fence.items(), &self.home),
-            );
-        }
-        let configured = self.params.get("FENCE_TYPE") as i32 as u8;
-        let lim = Limits {
-            enabled: configured & (TYPE_ALT_MAX | TYPE_CIRCLE | TYPE_POLYGON),
-            alt_max_m: self.params.get("FENCE_ALT_MAX") as f64,
-            radius_m: self.params.get("FENCE_RADIUS") as f64,
-            zones: &self.fence_zones.1,
-            union: (self.params.get("FENCE_OPTIONS") as i32) & 2 != 0,
-        };
+        let zones = self.fence_zones.get(&self.fence, &self.home);
+        let lim = Limits::ardupilot(&self.params, zones);
         let pos = Vec2::new(self.frame.pos.x, self.frame.pos.y);
         let boot_ms = ((now - self.boot_at) * 1000.0).max(0.0) as u32;
         let check = self

@@ -18,7 +18,8 @@ mod flight;
 
 use super::battery::Battery;
 use super::boot::{Boot, PrearmReport};
-use super::fence::{FenceMonitor, FenceServer, FenceSwitch, Rules, Zone};
+use super::fence::breach::ZoneCache;
+use super::fence::{FenceMonitor, FenceServer, FenceSwitch, Rules};
 use super::multicopter::{Enu, Limits, Multicopter};
 use super::params::{Encoding, ParamError, Params};
 use super::streams::{data_stream_request, sr0_param_of, stream_group_of, Streams};
@@ -136,7 +137,7 @@ pub struct ArduCopter {
     /// The fence store and its mission protocol.
     fence: FenceServer,
     /// The stored fence's zones, and the store generation they are of.
-    fence_zones: (u32, Vec<Zone>),
+    fence_zones: ZoneCache,
     fence_monitor: FenceMonitor,
     fence_switch: FenceSwitch,
     out: VecDeque<MavMessage>,
@@ -215,7 +216,7 @@ impl ArduCopter {
             gps_lost: false,
             streams: Streams::default(),
             fence: FenceServer::new(sysid, Rules::ARDUPILOT),
-            fence_zones: (0, Vec::new()),
+            fence_zones: ZoneCache::default(),
             fence_monitor: FenceMonitor::default(),
             fence_switch: FenceSwitch::default(),
             out: VecDeque::new(),

@@ -20,7 +20,8 @@ mod telemetry;
 
 use super::battery::Battery;
 use super::boot::{Boot, PrearmReport};
-use super::fence::{FenceMonitor, FenceServer, FenceSwitch, Rules, Zone};
+use super::fence::breach::ZoneCache;
+use super::fence::{FenceMonitor, FenceServer, FenceSwitch, Rules};
 use super::fixedwing::{FixedWing, Limits};
 use super::multicopter::Enu;
 use super::params::{Encoding, ParamError, Params};
@@ -147,7 +148,7 @@ pub struct ArduPlane {
     /// The fence store and its mission protocol.
     fence: FenceServer,
     /// The stored fence's zones, and the store generation they are of.
-    fence_zones: (u32, Vec<Zone>),
+    fence_zones: ZoneCache,
     fence_monitor: FenceMonitor,
     fence_switch: FenceSwitch,
     out: VecDeque<MavMessage>,
@@ -241,7 +242,7 @@ impl ArduPlane {
             gps_lost: false,
             streams: Streams::default(),
             fence: FenceServer::new(sysid, Rules::ARDUPILOT),
-            fence_zones: (0, Vec::new()),
+            fence_zones: ZoneCache::default(),
             fence_monitor: FenceMonitor::default(),
             fence_switch: FenceSwitch::default(),
             out: VecDeque::new(),

@@ -169,6 +169,57 @@ pub struct Limits<'a> {
     pub union: bool,
 }
 
+impl<'a> Limits<'a> {
+    /// ArduPilot's fences (Copter and Plane) as its FENCE_TYPE,
+    /// FENCE_ALT_MAX, FENCE_RADIUS and FENCE_OPTIONS parameters set them,
+    /// over `zones`.
+    pub fn ardupilot(params: &crate::emulator::params::Params, zones: &'a [Zone]) -> Limits<'a> {
+        let configured = params.get("FENCE_TYPE") as i32 as u8;
+        Limits {
+            enabled: configured & (TYPE_ALT_MAX | TYPE_CIRCLE | TYPE_POLYGON),
+            alt_max_m: params.get("FENCE_ALT_MAX") as f64,
+            radius_m: params.get("FENCE_RADIUS") as f64,
+            zones,
+            union: (params.get("FENCE_OPTIONS") as i32) & 2 != 0,
+        }
+    }
+}
+
+/// ArduPilot has a fence to switch on (MAV_CMD_DO_FENCE_ENABLE): its
+/// FENCE_TYPE holds the altitude or circle fence, or the polygon type and
+/// an uploaded fence.
+pub fn ardupilot_fence_present(
+    params: &crate::emulator::params::Params,
+    store: &super::protocol::FenceServer,
+) -> bool {
+    let configured = params.get("FENCE_TYPE") as i32 as u8;
+    configured & (TYPE_ALT_MAX | TYPE_CIRCLE) != 0
+        || (configured & TYPE_POLYGON != 0 && !store.items().is_empty())
+}
+
+/// The zones of the fence store in the local frame of home, rebuilt only
+/// when the store changed (its generation).
+#[derive(Debug, Clone, Default)]
+pub struct ZoneCache {
+    generation: u32,
+    zones: Vec<Zone>,
+}
+
+impl ZoneCache {
+    /// The zones of `store` around `home`.
+    pub fn get(
+        &mut self,
+        store: &super::protocol::FenceServer,
+        home: &crate::model::GeoOrigin,
+    ) -> &[Zone] {
+        if self.generation != store.generation() {
+            self.generation = store.generation();
+            self.zones = super::zones(store.items(), home);
+        }
+        &self.zones
+    }
+}
+
 /// Breach bookkeeping.
 #[derive(Debug, Clone, Default)]
 pub struct FenceMonitor {
