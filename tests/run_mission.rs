@@ -343,8 +343,10 @@ fn tlog_messages(path: &Path) -> Vec<(f64, mavlink::dialects::ardupilotmega::Mav
 fn a_follower_that_never_becomes_armable_reports_failed_and_a_spare_takes_its_place() {
     use mavlink::dialects::ardupilotmega::{MavCmd, MavMessage, MavModeFlag, MavResult};
     // Follower 0 (instance 2, system id 3) holds coalition 1's sector 1 in
-    // the optimum. Its vehicle loses GPS at boot, so it never arms; with a
-    // takeoff deadline of 60 s its companion reports FAILED 60 s after it
+    // the optimum. Its vehicle loses GPS 10 s in, after its companion told
+    // the leaders where it is (a drone whose vehicle has no position never
+    // negotiates), and before the vehicle could arm, so it never arms; with
+    // a takeoff deadline of 60 s its companion reports FAILED 60 s after it
     // was assigned, and its leader recruits one of the two spares.
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -353,9 +355,9 @@ fn a_follower_that_never_becomes_armable_reports_failed_and_a_spare_takes_its_pl
     .unwrap()
     .replace(
         "speedup = 10",
-        "speedup = 10\ntakeoff_deadline_s = 60\nfaults = [\"0:2:gps\"]",
+        "speedup = 10\ntakeoff_deadline_s = 60\nfaults = [\"10:2:gps\"]",
     );
-    assert!(text.contains("0:2:gps"));
+    assert!(text.contains("10:2:gps"));
     let (code, r, out) = fly("unarmable", &text);
     assert_eq!(code, Some(0), "full coverage at the end");
     let flown = r["flown"].as_array().unwrap();

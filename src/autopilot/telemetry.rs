@@ -118,6 +118,9 @@ pub struct VehicleState {
     pub battery_low: bool,
     /// A BATTERY_STATUS arrived: the battery figures come from it from then on.
     pub battery_status_seen: bool,
+    /// The autopilot's own estimate of the flight time left, seconds
+    /// (BATTERY_STATUS `time_remaining`; 0 there means not computed).
+    pub battery_time_remaining_s: Option<f64>,
     /// The last position report.
     pub position: Option<Position>,
     /// EXTENDED_SYS_STATE landed state.
@@ -169,6 +172,28 @@ impl VehicleState {
         nearest(&|t| super::patience::is_arming_text(&t.text))
             .or_else(|| nearest(&|t| (t.severity as u32) <= 4))
             .map(|t| t.text.as_str())
+    }
+
+    /// Flight time left, seconds, for a vehicle that flies `full_s` on a
+    /// full battery: the remaining percentage of it, or the autopilot's own
+    /// `time_remaining` when it sends one and that is less (ArduPilot
+    /// computes it from the current drawn; on the ground it is long).
+    pub fn flight_time_left_s(&self, full_s: f64) -> Option<f64> {
+        let by_charge = self.battery_pct? / 100.0 * full_s;
+        Some(match self.battery_time_remaining_s {
+            Some(t) => by_charge.min(t),
+            None => by_charge,
+        })
+    }
+
+    /// Where the vehicle is now: HOME_POSITION while on the ground (the
+    /// point ArduPilot and PX4 set when their position estimate became
+    /// good), else a fresh GLOBAL_POSITION_INT with a fix.
+    pub fn where_now(&self, now: f64) -> Option<(f64, f64)> {
+        match (self.home, self.in_air()) {
+            (Some(h), false) => Some((h.lat, h.lon)),
+            _ => self.fresh_position(now).map(|p| (p.lat, p.lon)),
+        }
     }
 
     /// Home altitude above mean sea level: HOME_POSITION's, or else the
@@ -260,6 +285,8 @@ impl VehicleState {
                 use mavlink::dialects::ardupilotmega::MavBatteryChargeState as C;
                 self.battery_status_seen = true;
                 self.battery_pct = (b.battery_remaining >= 0).then_some(b.battery_remaining as f64);
+                self.battery_time_remaining_s =
+                    (b.time_remaining > 0).then_some(b.time_remaining as f64);
                 self.battery_v =
                     (b.voltages[0] != u16::MAX).then_some(b.voltages[0] as f64 / 1000.0);
                 self.battery_low = matches!(

@@ -161,6 +161,7 @@ pub(super) fn run(a: EmulateArgs) -> Result<(), CliError> {
                     profile: a.profile,
                     home,
                     flight_time_s: a.flight_time,
+                    charge: 1.0,
                 }],
                 Vec::new(),
                 false,

@@ -16,7 +16,7 @@ pub mod succession;
 
 use serde::{Deserialize, Serialize};
 
-use crate::autopilot::{Event, FailsafeReason, Intent};
+use crate::autopilot::{Event, FailsafeReason, Intent, VehicleState};
 use crate::coalition::instance::{Coalition, Instance};
 use crate::coalition::protocol::auction_follower::AuctionFollower;
 use crate::coalition::protocol::global_leader::GlobalLeader;
@@ -139,6 +139,12 @@ pub struct Drone {
     deposed: bool,
     /// A follower's full flight time, seconds (its identity's).
     endurance_s: Option<f64>,
+    /// A follower's identity came from its vehicle (position and battery);
+    /// until then it does not negotiate (leaders always are).
+    live: bool,
+    /// The last proposal heard before the identity was live, answered
+    /// once it is.
+    held_proposal: Option<Message>,
     /// The last time the drone was given.
     last_now: Time,
 }
@@ -212,6 +218,8 @@ impl Drone {
                 Role::Follower(j) => Some(instance.followers()[j].flight_time_s),
                 Role::Leader(_) => None,
             },
+            live: matches!(role, Role::Leader(_)),
+            held_proposal: None,
             last_now: now,
         };
         if let Role::Leader(_) = role {
@@ -260,6 +268,13 @@ impl Drone {
                 Some(r) => r.handle(msg, now),
                 None => m.handle(msg, now),
             },
+            Machinery::Follower(_) if !self.live => {
+                // Nobody can be told where this drone is yet.
+                if let Message::Proposal(_) = msg {
+                    self.held_proposal = Some(*msg);
+                }
+                return;
+            }
             Machinery::Follower(m) => {
                 if let (Message::Assign(a), Role::Follower(j)) = (msg, self.role) {
                     if a.follower as usize == j {
@@ -270,6 +285,52 @@ impl Drone {
             }
         }
         self.after_machine();
+    }
+
+    /// A follower takes its identity from its vehicle: where the vehicle
+    /// is ([`VehicleState::where_now`]) and the flight time its battery
+    /// has left ([`VehicleState::flight_time_left_s`] of its full flight
+    /// time), so that leaders assign the drone as it is, not as the roster
+    /// or the seed put it. It negotiates from the first report with both;
+    /// later reports keep it current until the drone commits to a sector
+    /// (replacement rounds bid with it; once committed, a leader that asks
+    /// gets the identity the others solved with). True when it changed.
+    pub fn refresh_identity(&mut self, vehicle: &VehicleState, now: Time) -> bool {
+        let (Machinery::Follower(m), Some(full), None) =
+            (&mut self.machine, self.endurance_s, self.station)
+        else {
+            return false;
+        };
+        let (Some((lat, lon)), Some(left)) = (
+            vehicle.where_now(now.secs()),
+            vehicle.flight_time_left_s(full),
+        ) else {
+            return false;
+        };
+        let pos = self.origin.to_local(lat, lon);
+        let before = (m.me().pos, m.me().flight_time_s);
+        m.update_identity(pos, left);
+        let changed = before != (m.me().pos, m.me().flight_time_s);
+        if !self.live {
+            self.live = true;
+            tracing::info!(
+                follower = ?self.role,
+                x_m = m.me().pos.x,
+                y_m = m.me().pos.y,
+                flight_time_s = m.me().flight_time_s,
+                t = now.secs(),
+                "identity from the vehicle"
+            );
+            if let Some(p) = self.held_proposal.take() {
+                self.handle_swarm(&p, now);
+            }
+        }
+        changed
+    }
+
+    /// True once the drone negotiates with an identity from its vehicle.
+    pub fn identity_live(&self) -> bool {
+        self.live
     }
 
     /// Timers due at `now`.

@@ -23,7 +23,8 @@ pub struct Status {
     /// Battery remaining, percent.
     pub battery_pct: Option<f64>,
     /// Flight time left on the battery, seconds (a follower's: its
-    /// battery percentage of its full flight time).
+    /// battery percentage of its full flight time, or its autopilot's
+    /// estimate when less: [`VehicleState::flight_time_left_s`]).
     pub battery_s: Option<f64>,
     /// The coalition a follower leads as successor of its failed leader.
     pub leads: Option<usize>,
@@ -55,10 +56,9 @@ impl Drone {
                 .as_ref()
                 .map(|p| (p.lat, p.lon, p.rel_alt_m)),
             battery_pct: vehicle.battery_pct,
-            battery_s: vehicle
-                .battery_pct
-                .zip(self.endurance_s)
-                .map(|(pct, full)| pct / 100.0 * full),
+            battery_s: self
+                .endurance_s
+                .and_then(|full| vehicle.flight_time_left_s(full)),
             leads: self.leads(),
             station,
         }

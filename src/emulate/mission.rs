@@ -4,7 +4,8 @@
 //! followers on the stand-by pads the scenario draws from the mission's
 //! seed, each with its own flight time. With a roster (`[[fleet.drones]]`,
 //! leaders first then followers, in the validated numbering) every vehicle
-//! stands at its entry's home with its entry's autopilot and endurance. Autopilots per role and the faults
+//! stands at its entry's home (or its `emulated.at`, charged to its
+//! `emulated.battery_pct`) with its entry's autopilot and endurance. Autopilots per role and the faults
 //! come from the mission's `[fleet]` section; drones given a real endpoint
 //! there (`fleet.endpoints`) are not emulated.
 
@@ -43,7 +44,7 @@ pub fn vehicles(mission: &Mission, scenario: &Scenario) -> Vec<VehicleSpec> {
     let profile = |i: usize, default: Autopilot| {
         profile_of(entry(i).and_then(|d| d.autopilot).unwrap_or(default))
     };
-    let home = |i: usize, pad: Vec2| match entry(i).and_then(|d| d.home) {
+    let home = |i: usize, pad: Vec2| match entry(i).and_then(|d| d.emulated_home()) {
         Some(h) => GeoOrigin {
             lat: h.lat,
             lon: h.lon,
@@ -56,6 +57,7 @@ pub fn vehicles(mission: &Mission, scenario: &Scenario) -> Vec<VehicleSpec> {
         profile: profile(k, fleet.leader_autopilot),
         home: home(k, Vec2::new(LEADER_SPACING_M * k as f64, 0.0)),
         flight_time_s: entry(k).map_or(fleet.leader_flight_time_s, |d| d.endurance_s),
+        charge: entry(k).map_or(1.0, |d| d.emulated_charge()),
     });
     let followers = scenario
         .followers
@@ -66,6 +68,7 @@ pub fn vehicles(mission: &Mission, scenario: &Scenario) -> Vec<VehicleSpec> {
             profile: profile(c + j, fleet.follower_autopilot),
             home: home(c + j, f.pos),
             flight_time_s: f.flight_time_s,
+            charge: entry(c + j).map_or(1.0, |d| d.emulated_charge()),
         });
     leaders
         .chain(followers)

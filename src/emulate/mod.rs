@@ -61,6 +61,19 @@ pub struct VehicleSpec {
     pub home: GeoOrigin,
     /// Battery flight time, seconds.
     pub flight_time_s: f64,
+    /// Battery charge at start, 0..=1 (1: a full pack).
+    pub charge: f64,
+}
+
+impl VehicleSpec {
+    /// `v` as this spec starts it: its battery charged to
+    /// [`VehicleSpec::charge`].
+    pub fn started<V: Vehicle>(&self, mut v: V) -> V {
+        if self.charge < 1.0 {
+            v.inject_fault(crate::emulator::VehicleFault::BatteryCharge(self.charge));
+        }
+        v
+    }
 }
 
 /// What to emulate.
@@ -133,6 +146,7 @@ pub fn row(
                     alt_m: home.alt_m,
                 },
                 flight_time_s,
+                charge: 1.0,
             }
         })
         .collect()
@@ -248,18 +262,24 @@ impl Fleet {
             let ardupilot = Boot::of(cfg.boot, Family::ArduPilot);
             match spec.profile {
                 Profile::Arducopter => {
-                    let v = ArduCopter::new(sysid, spec.home, spec.flight_time_s, now)
-                        .with_boot(ardupilot);
+                    let v = spec.started(
+                        ArduCopter::new(sysid, spec.home, spec.flight_time_s, now)
+                            .with_boot(ardupilot),
+                    );
                     fleet.spawn_ardupilot(cfg, i, v, clock, &shutdown).await?;
                 }
                 Profile::Arduplane => {
-                    let v = ArduPlane::new(sysid, spec.home, spec.flight_time_s, now)
-                        .with_boot(ardupilot);
+                    let v = spec.started(
+                        ArduPlane::new(sysid, spec.home, spec.flight_time_s, now)
+                            .with_boot(ardupilot),
+                    );
                     fleet.spawn_ardupilot(cfg, i, v, clock, &shutdown).await?;
                 }
                 Profile::Px4 => {
-                    let v = Px4::new(sysid, spec.home, spec.flight_time_s, now)
-                        .with_boot(Boot::of(cfg.boot, Family::Px4));
+                    let v = spec.started(
+                        Px4::new(sysid, spec.home, spec.flight_time_s, now)
+                            .with_boot(Boot::of(cfg.boot, Family::Px4)),
+                    );
                     fleet.spawn_px4(cfg, i, v, clock, &shutdown).await?;
                 }
             }

@@ -46,6 +46,16 @@ impl Battery {
         self.used_s += rate * self.drain_factor * dt;
     }
 
+    /// Hold `fraction` (clamped to 0..=1) of the capacity from now on.
+    pub fn set_charge(&mut self, fraction: f64) {
+        let f = if fraction.is_finite() {
+            fraction.clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        self.used_s = (1.0 - f) * self.capacity_s;
+    }
+
     /// Fraction left, 0..1.
     pub fn remaining(&self) -> f64 {
         (1.0 - self.used_s / self.capacity_s).clamp(0.0, 1.0)

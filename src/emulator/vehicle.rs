@@ -23,6 +23,9 @@ pub enum VehicleFault {
     Die,
     /// The battery drains this many times faster.
     BatteryDrain(f64),
+    /// The battery holds this fraction (0..=1) of its capacity from now
+    /// on: a part-charged pack, or a fresh one (1).
+    BatteryCharge(f64),
     /// GPS lost: no position estimate; a flying vehicle takes the
     /// autopilot's failsafe action.
     GpsLost,

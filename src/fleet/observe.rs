@@ -3,11 +3,19 @@
 //! followers, and frames a leader addressed to a leader (the design says
 //! there are none; the report shows the count). Rosters keep its numbering
 //! current, so that a successor's frames count as its coalition leader's.
+//! The identity each follower first announced (where its vehicle said it
+//! was, the flight time its battery had) gives the instance the report's
+//! optimum is solved on ([`SwarmObserver::as_reported`]).
 
-use crate::coalition::protocol::Addr;
+use std::collections::BTreeMap;
+
+use crate::coalition::instance::Instance;
+use crate::coalition::protocol::messages::Response;
+use crate::coalition::protocol::{Addr, Message};
 use crate::link::dialect::{SwarmMessage, FW_STATUS_DATA};
 use crate::link::swarm::SwarmIds;
 use crate::link::Deframer;
+use crate::model::Vec2;
 
 /// Counters of the swarm traffic.
 pub struct SwarmObserver {
@@ -18,6 +26,8 @@ pub struct SwarmObserver {
     pub leader_frames: u64,
     /// Frames from a leader to a leader.
     pub leader_to_leader: u64,
+    /// The first identity each follower announced, by follower index.
+    identities: BTreeMap<u16, Response>,
 }
 
 impl SwarmObserver {
@@ -28,7 +38,31 @@ impl SwarmObserver {
             follower_frames: 0,
             leader_frames: 0,
             leader_to_leader: 0,
+            identities: BTreeMap::new(),
         }
+    }
+
+    /// The first identity follower `j` announced.
+    pub fn identity(&self, j: u16) -> Option<&Response> {
+        self.identities.get(&j)
+    }
+
+    /// `inst` with each follower as it announced itself: position and
+    /// flight time from its vehicle (the leaders solved with these). A
+    /// follower never heard from keeps its place in the numbering with no
+    /// flight time, so that it is eligible nowhere: nobody knew where it was.
+    pub fn as_reported(&self, inst: &Instance) -> Instance {
+        let mut out = inst.clone();
+        for f in &mut out.scenario.followers {
+            match self.identities.get(&(f.id as u16)) {
+                Some(r) => {
+                    f.pos = Vec2::new(r.x_m as f64, r.y_m as f64);
+                    f.flight_time_s = r.flight_time_s as f64;
+                }
+                None => f.flight_time_s = 0.0,
+            }
+        }
+        out
     }
 
     /// One datagram off the medium; the FW_STATUS reports in it, by
@@ -50,6 +84,11 @@ impl SwarmObserver {
             let Ok(Some(r)) = self.ids.decode(h.system_id as u8, &msg) else {
                 continue;
             };
+            if let (Addr::Follower(j), Message::Response(id)) = (r.from, &r.msg) {
+                if id.follower == j {
+                    self.identities.entry(j).or_insert(*id);
+                }
+            }
             match (r.from, r.to) {
                 (Addr::Leader(_), Addr::Leader(_)) => {
                     self.leader_to_leader += 1;

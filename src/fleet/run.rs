@@ -326,7 +326,9 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
 
     let flown = tracker.flown();
     let assignment = crate::coalition::assignment::Assignment::new(flown.clone());
-    let centralized = solve_lsap(&inst)?;
+    // Distances and the optimum from where the vehicles said they were.
+    let reported = observer.as_reported(&inst);
+    let centralized = solve_lsap(&reported)?;
     let mut members = vec![0usize; c];
     for a in &flown {
         members[a.coalition] += 1;
@@ -360,8 +362,8 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
         wall_s: wall.elapsed().as_secs_f64(),
         coverage: tracker.coverage.clone(),
         members,
-        flown_assignment_m: assignment.total_distance(&inst),
-        centralized_m: centralized.total_distance(&inst),
+        flown_assignment_m: assignment.total_distance(&reported),
+        centralized_m: centralized.total_distance(&reported),
         flown,
         followers_flown_m,
         radio,

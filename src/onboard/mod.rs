@@ -255,6 +255,7 @@ impl Companion {
         let t = Time::from_secs(now);
         let sysid = self.sysid;
         self.adapter.handle_timeout(now);
+        self.drone.refresh_identity(self.adapter.state(), t);
         self.drone.handle_timeout(t);
         self.fence_once_home_is_known(now);
         while let Some(ev) = self.adapter.poll_event() {

@@ -108,7 +108,9 @@ pub fn simulate(
     let t = &w.tracker;
     let flown = t.flown();
     let assignment = Assignment::new(flown.clone());
-    let centralized = solve_lsap(&inst)?;
+    // Distances and the optimum from where the vehicles said they were.
+    let reported = w.observer().as_reported(&inst);
+    let centralized = solve_lsap(&reported)?;
     let mut members = vec![0usize; c];
     for a in &flown {
         members[a.coalition] += 1;
@@ -143,8 +145,8 @@ pub fn simulate(
         wall_s: wall.elapsed().as_secs_f64(),
         coverage: t.coverage.clone(),
         members,
-        flown_assignment_m: assignment.total_distance(&inst),
-        centralized_m: centralized.total_distance(&inst),
+        flown_assignment_m: assignment.total_distance(&reported),
+        centralized_m: centralized.total_distance(&reported),
         flown: flown.clone(),
         followers_flown_m: drones
             .iter()

@@ -184,15 +184,17 @@ impl World {
             let sysid = (i % 255 + 1) as u8;
             let ardupilot = Boot::of(mission.fleet.emulator_boot, Family::ArduPilot);
             let vehicle: Box<dyn Vehicle> = match spec.profile {
-                Profile::Arducopter => Box::new(
+                Profile::Arducopter => Box::new(spec.started(
                     ArduCopter::new(sysid, spec.home, spec.flight_time_s, 0.0).with_boot(ardupilot),
-                ),
-                Profile::Arduplane => Box::new(
+                )),
+                Profile::Arduplane => Box::new(spec.started(
                     ArduPlane::new(sysid, spec.home, spec.flight_time_s, 0.0).with_boot(ardupilot),
-                ),
+                )),
                 Profile::Px4 => Box::new(
-                    Px4::new(sysid, spec.home, spec.flight_time_s, 0.0)
-                        .with_boot(Boot::of(mission.fleet.emulator_boot, Family::Px4)),
+                    spec.started(
+                        Px4::new(sysid, spec.home, spec.flight_time_s, 0.0)
+                            .with_boot(Boot::of(mission.fleet.emulator_boot, Family::Px4)),
+                    ),
                 ),
             };
             let role = if i < c {

@@ -16,7 +16,7 @@
 use super::messages::{pack, unpack, Answer, AssignAck, Outbid, Response};
 use super::requests::{ReplyCache, Requests};
 use super::{Addr, Machine, Message, Outbox, Span, Time, Timing, Transmit, ALL_LEADERS};
-use crate::model::Follower;
+use crate::model::{Follower, Vec2};
 
 /// A follower running the auction.
 #[derive(Debug)]
@@ -61,6 +61,20 @@ impl AuctionFollower {
             announce: true,
             ..AuctionFollower::new(me, timing)
         }
+    }
+
+    /// Its identity as its vehicle reports it now: where it is and the
+    /// flight time it has left (rounded to the f32 of the swarm messages,
+    /// so that it and every leader compute the same distances).
+    pub fn update_identity(&mut self, pos: Vec2, flight_time_s: f64) {
+        let q = |x: f64| x as f32 as f64;
+        self.me.pos = Vec2::new(q(pos.x), q(pos.y));
+        self.me.flight_time_s = q(flight_time_s);
+    }
+
+    /// Its identity.
+    pub fn me(&self) -> &Follower {
+        &self.me
     }
 
     fn identity(&self, leader: u16) -> Response {

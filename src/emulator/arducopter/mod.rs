@@ -293,6 +293,7 @@ impl ArduCopter {
         match fault {
             VehicleFault::Die => self.dead = true,
             VehicleFault::BatteryDrain(k) => self.battery.drain_factor = k.max(0.0),
+            VehicleFault::BatteryCharge(f) => self.battery.set_charge(f),
             VehicleFault::GpsLost => {
                 self.gps_lost = true;
                 self.text(

@@ -360,6 +360,7 @@ impl ArduPlane {
         match fault {
             VehicleFault::Die => self.dead = true,
             VehicleFault::BatteryDrain(k) => self.battery.drain_factor = k.max(0.0),
+            VehicleFault::BatteryCharge(f) => self.battery.set_charge(f),
             // ArduPlane's EKF failsafe acts only in VTOL modes
             // (ekf_check.cpp): a fixed wing keeps its mode on dead reckoning.
             VehicleFault::GpsLost => self.gps_lost = true,

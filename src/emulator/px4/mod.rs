@@ -392,6 +392,7 @@ impl Px4 {
         match fault {
             VehicleFault::Die => self.dead = true,
             VehicleFault::BatteryDrain(k) => self.battery.drain_factor = k.max(0.0),
+            VehicleFault::BatteryCharge(f) => self.battery.set_charge(f),
             VehicleFault::GpsLost => {
                 self.gps_lost = true;
                 if self.armed && !self.frame.on_ground() {

@@ -24,7 +24,7 @@ pub use fleet::{
     DEFAULT_TAKEOFF_DEADLINE_S,
 };
 pub use network::NetworkSection;
-pub use roster::{Home, RosterDrone, RosterRole};
+pub use roster::{Emulated, Home, RosterDrone, RosterRole};
 
 use source::{field_at, line_col, locate};
 

@@ -10,7 +10,14 @@
 //! speed_mps = 8
 //! endurance_s = 1500                   # flight time on a full battery
 //! properties = { camera_class = 2, max_altitude_m = 120 }
+//! # rehearsal only: the emulated vehicle stands elsewhere, part-charged
+//! emulated = { at = { lat = 35.2791, lon = -111.6710 }, battery_pct = 40 }
 //! ```
+//!
+//! The roster is the crew's word for where a drone is and what it can
+//! do; each companion negotiates with what its autopilot reports
+//! (position, battery). `emulated` makes the two differ on purpose, to
+//! rehearse a fleet that is not where the roster says.
 //!
 //! Numbering: the swarm numbers the C leaders 1..=C and the followers
 //! C+1..; the roster's leaders, in file order, lead coalitions 0..C and must
@@ -45,6 +52,18 @@ pub struct Home {
     pub lon: f64,
 }
 
+/// How an emulated vehicle differs from its roster entry (rehearsals).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Emulated {
+    /// Where the emulated vehicle really stands (default: the entry's home).
+    #[serde(default)]
+    pub at: Option<Home>,
+    /// Its battery's charge at start, percent (default 100).
+    #[serde(default)]
+    pub battery_pct: Option<f64>,
+}
+
 /// One `[[fleet.drones]]` entry.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -74,6 +93,39 @@ pub struct RosterDrone {
     /// Extra resources by name (followers); a missing one is 0.
     #[serde(default)]
     pub resources: BTreeMap<String, f64>,
+    /// The emulated vehicle's start, when it is not as the entry says.
+    #[serde(default)]
+    pub emulated: Option<Emulated>,
+}
+
+impl RosterDrone {
+    /// Where the emulated vehicle boots: `emulated.at`, else `home`.
+    pub fn emulated_home(&self) -> Option<Home> {
+        self.emulated.and_then(|e| e.at).or(self.home)
+    }
+
+    /// The emulated battery's charge at start, 0..=1.
+    pub fn emulated_charge(&self) -> f64 {
+        self.emulated
+            .and_then(|e| e.battery_pct)
+            .map_or(1.0, |p| p / 100.0)
+    }
+}
+
+/// `Err` with the reason when `h` is not a place on Earth.
+fn check_home(h: Home) -> Result<(), String> {
+    if h.lat.abs() <= 90.0 && h.lon.abs() <= 180.0 {
+        return Ok(());
+    }
+    let hint = if h.lat.abs() > 90.0 && h.lon.abs() <= 90.0 {
+        ": latitude and longitude look swapped"
+    } else {
+        ""
+    };
+    Err(format!(
+        "lat {} lon {} is not on Earth (|lat| <= 90, |lon| <= 180){hint}",
+        h.lat, h.lon
+    ))
 }
 
 /// Check a roster against the mission's `c` coalitions and followers;
@@ -149,21 +201,26 @@ pub(super) fn validate(
                         "an emulated drone needs its home { lat, lon } (or an endpoint for a real autopilot)".into(),
                     ))
                 }
-                Some(h) if !(h.lat.abs() <= 90.0 && h.lon.abs() <= 180.0) => {
-                    let hint = if h.lat.abs() > 90.0 && h.lon.abs() <= 90.0 {
-                        ": latitude and longitude look swapped"
-                    } else {
-                        ""
-                    };
+                Some(h) => check_home(h).map_err(|e| (at(i, "home"), e))?,
+            }
+        }
+        if let Some(e) = d.emulated {
+            if d.endpoint.is_some() {
+                return Err((
+                    at(i, "emulated"),
+                    "a drone with an endpoint is a real autopilot: it has no emulated start".into(),
+                ));
+            }
+            if let Some(h) = e.at {
+                check_home(h).map_err(|m| (at(i, "emulated.at"), m))?;
+            }
+            if let Some(p) = e.battery_pct {
+                if !(p.is_finite() && p > 0.0 && p <= 100.0) {
                     return Err((
-                        at(i, "home"),
-                        format!(
-                            "lat {} lon {} is not on Earth (|lat| <= 90, |lon| <= 180){hint}",
-                            h.lat, h.lon
-                        ),
+                        at(i, "emulated.battery_pct"),
+                        format!("must be in (0, 100] percent, got {p}"),
                     ));
                 }
-                Some(_) => {}
             }
         }
         if !(d.endurance_s.is_finite() && d.endurance_s > 0.0) {
