@@ -164,6 +164,20 @@ fn a_bad_roster_entry_exits_2_naming_its_line_and_field() {
             "must be > 0 seconds",
             "endurance_s = 0",
         ),
+        (
+            "endurance_s = 1260",
+            "endurance_s = 1260\nemulated = { battery_pct = 140 }",
+            "fleet.drones[3].emulated.battery_pct",
+            "must be in (0, 100] percent, got 140",
+            "emulated = { battery_pct = 140 }",
+        ),
+        (
+            "endurance_s = 1260",
+            "endurance_s = 1260\nemulated = { at = { lat = -111.7, lon = 35.1 } }",
+            "fleet.drones[3].emulated.at",
+            "look swapped",
+            "emulated = { at = { lat = -111.7, lon = 35.1 } }",
+        ),
     ];
     for (i, (from, to, field, says, line)) in cases.into_iter().enumerate() {
         let (code, err, text) = bad(&format!("roster-bad-{i}"), from, to);

@@ -62,7 +62,13 @@ fn locate_entry(text: &str, array: &str, n: usize, key: &str) -> (usize, usize) 
         if line.starts_with('[') && entry.is_some() {
             break;
         }
-        if entry.is_some() && !key.is_empty() && key_of(line) == Some(key) {
+        // `emulated.battery_pct` is on the line of `emulated = { .. }`
+        // (an inline table) or of a dotted key.
+        let first = key.split('.').next().unwrap_or(key);
+        if entry.is_some()
+            && !key.is_empty()
+            && matches!(key_of(line), Some(k) if k == key || k == first)
+        {
             return (i + 1, indent + 1);
         }
     }
