@@ -33,6 +33,13 @@ pub use status::Status;
 /// cost optimality).
 pub const PROPOSE_AFTER_S: f64 = 5.0;
 
+/// A follower's announced identity follows its vehicle once it moved this
+/// far, metres ([`Drone::refresh_identity`]).
+pub const IDENTITY_MOVED_M: f64 = 20.0;
+
+/// ... or once its flight time left changed by this much, seconds.
+pub const IDENTITY_BATTERY_S: f64 = 30.0;
+
 /// A drone's role.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Role {
@@ -292,7 +299,8 @@ impl Drone {
     /// has left ([`VehicleState::flight_time_left_s`] of its full flight
     /// time), so that leaders assign the drone as it is, not as the roster
     /// or the seed put it. It negotiates from the first report with both;
-    /// later reports keep it current until the drone commits to a sector
+    /// later reports keep it current (beyond [`IDENTITY_MOVED_M`] and
+    /// [`IDENTITY_BATTERY_S`]) until the drone commits to a sector
     /// (replacement rounds bid with it; once committed, a leader that asks
     /// gets the identity the others solved with). True when it changed.
     pub fn refresh_identity(&mut self, vehicle: &VehicleState, now: Time) -> bool {
@@ -308,9 +316,16 @@ impl Drone {
             return false;
         };
         let pos = self.origin.to_local(lat, lon);
-        let before = (m.me().pos, m.me().flight_time_s);
-        m.update_identity(pos, left);
-        let changed = before != (m.me().pos, m.me().flight_time_s);
+        // Every leader must solve on the same view: once announced, the
+        // identity changes only when the vehicle really moved or its
+        // battery really changed, not with each report's rounding.
+        let me = m.me();
+        let changed = !self.live
+            || (pos - me.pos).norm() > IDENTITY_MOVED_M
+            || (left - me.flight_time_s).abs() > IDENTITY_BATTERY_S;
+        if changed {
+            m.update_identity(pos, left);
+        }
         if !self.live {
             self.live = true;
             tracing::info!(
@@ -405,6 +420,17 @@ impl Drone {
                 self.round = None;
             }
         }
+        // A dropped member back on its sector (its autopilot or its link
+        // was silent) takes it again instead of a round.
+        for (j, s) in roster.readmit(now) {
+            changed = true;
+            tracing::info!(
+                leader = co.id,
+                follower = j,
+                sector = s,
+                "member back on its sector"
+            );
+        }
         if self.round.is_none() && !roster.open.is_empty() {
             let s = roster.open.remove(0);
             self.round = Some(replace::Round::new(
@@ -423,14 +449,27 @@ impl Drone {
     }
 
     /// A drone's FW_STATUS: `from` is in `phase` with `battery_s` seconds
-    /// of flight left.
-    pub fn handle_status(&mut self, from: Addr, phase: Phase, battery_s: Option<f64>, now: Time) {
+    /// of flight left, holding `station` (coalition, sector) if any.
+    pub fn handle_status(
+        &mut self,
+        from: Addr,
+        phase: Phase,
+        battery_s: Option<f64>,
+        station: Option<(usize, usize)>,
+        now: Time,
+    ) {
         self.last_now = now;
         match from {
             Addr::Follower(j) => {
-                if let Some(roster) = &mut self.roster {
+                let led = self.led();
+                if let (Some(roster), Some(k)) = (&mut self.roster, led) {
                     let gone = matches!(phase, Phase::Returning | Phase::Landed | Phase::Failed);
                     roster.heard(j as usize, gone, battery_s, now);
+                    if phase == Phase::Orbiting {
+                        if let Some((_, s)) = station.filter(|&(c, _)| c == k) {
+                            roster.orbiting_here(j as usize, s, now);
+                        }
+                    }
                 }
             }
             Addr::Leader(k) => {
@@ -611,6 +650,9 @@ impl Drone {
             {
                 self.intents.extend(self.station_intent());
             }
+            // A drone sent home does not take its station back.
+            Event::Orbiting | Event::Arrived
+                if matches!(self.phase, Phase::Returning | Phase::Landed) => {}
             Event::Orbiting | Event::Arrived => {
                 let p = match self.role {
                     Role::Follower(_) if self.station.is_some() => Phase::Orbiting,

@@ -9,12 +9,43 @@
 
 use std::collections::BTreeMap;
 
+use super::{Drone, Phase};
+use crate::autopilot::Intent;
 use crate::coalition::instance::Coalition;
 use crate::coalition::protocol::auction_leader::AuctionLeader;
 use crate::coalition::protocol::{Leader, Machine, Message, Time, Timing, Transmit};
 
 /// Seconds without a member's status before it counts as failed.
 pub const MEMBER_SILENT_S: f64 = 10.0;
+
+impl Drone {
+    /// A member its leader replaced (dropped while it was silent, its
+    /// sector given to another follower, [`super::succession::Watch::replaced`])
+    /// leaves: it returns to launch, so that one follower holds the sector.
+    pub(super) fn leave_if_replaced(&mut self, now: Time) {
+        let Some(a) = self.station else { return };
+        if self.leads.is_some()
+            || !self
+                .watch
+                .as_ref()
+                .is_some_and(|w| w.replaced(a.sector as usize))
+        {
+            return;
+        }
+        tracing::warn!(
+            coalition = a.leader,
+            sector = a.sector,
+            t = now.secs(),
+            "the leader gave this sector to another member; returning to launch"
+        );
+        self.watch = None;
+        match self.phase {
+            Phase::Failed => self.before_lost = Some(Phase::Returning),
+            _ => self.phase = Phase::Returning,
+        }
+        self.intents.push(Intent::Rtl);
+    }
+}
 
 /// What a leader knows of one member.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -112,6 +143,9 @@ pub struct Roster {
     pub open: Vec<usize>,
     /// Members replaced so far.
     pub replaced: u32,
+    /// Followers that are not members but report orbiting one of the
+    /// coalition's sectors: follower -> (sector, when last heard).
+    pub orbiting: BTreeMap<usize, (usize, Time)>,
 }
 
 impl Roster {
@@ -145,6 +179,45 @@ impl Roster {
             m.gone |= gone;
             m.battery_s = battery_s.or(m.battery_s);
         }
+    }
+
+    /// Follower `j`, not a member, reports orbiting `sector` at `now`.
+    pub fn orbiting_here(&mut self, j: usize, sector: usize, now: Time) {
+        if !self.members.contains_key(&j) {
+            self.orbiting.insert(j, (sector, now));
+        }
+    }
+
+    /// Open sectors that a dropped member reports orbiting again (heard
+    /// within [`MEMBER_SILENT_S`]) are its again: (follower, sector).
+    /// A sector in a recruitment round is not open; when the round finds
+    /// nobody the sector opens again and its old holder gets it back.
+    pub fn readmit(&mut self, now: Time) -> Vec<(usize, usize)> {
+        let silent = (MEMBER_SILENT_S * 1e6) as u64;
+        let mut back = Vec::new();
+        let orbiting = std::mem::take(&mut self.orbiting);
+        for (j, (s, at)) in orbiting {
+            let fresh = now.0.saturating_sub(at.0) <= silent;
+            if !fresh || self.members.contains_key(&j) {
+                continue;
+            }
+            if let Some(i) = self.open.iter().position(|&o| o == s) {
+                self.open.remove(i);
+                self.members.insert(
+                    j,
+                    Member {
+                        sector: s,
+                        last_seen: at,
+                        gone: false,
+                        battery_s: None,
+                    },
+                );
+                back.push((j, s));
+            } else {
+                self.orbiting.insert(j, (s, at));
+            }
+        }
+        back
     }
 
     /// Members that failed by `now` leave; their sectors open.

@@ -85,6 +85,8 @@ pub struct Watch {
     last_heard: Time,
     lost_at: Option<Time>,
     on_station: bool,
+    /// A roster named this member (so a newer one without it dropped it).
+    listed: bool,
 }
 
 impl Watch {
@@ -97,7 +99,22 @@ impl Watch {
             last_heard: now,
             lost_at: None,
             on_station: false,
+            listed: false,
         }
+    }
+
+    /// True when the leader gave this member's `sector` to another
+    /// follower: a roster named this member, and the newest one names
+    /// someone else for the sector and not this member (a member the
+    /// leader dropped while its autopilot or its link was silent, and
+    /// replaced). A roster from before this member joined, which never
+    /// named it, says nothing.
+    pub fn replaced(&self, sector: usize) -> bool {
+        let Some(r) = self.roster.as_ref().filter(|_| self.listed) else {
+            return false;
+        };
+        !r.members.iter().any(|e| e.follower == self.me)
+            && r.members.iter().any(|e| e.sector == sector)
     }
 
     /// The member reached its station at `now`: silence counts from here
@@ -121,6 +138,7 @@ impl Watch {
             return;
         }
         if self.roster.as_ref().is_none_or(|h| r.epoch >= h.epoch) {
+            self.listed |= r.members.iter().any(|e| e.follower == self.me);
             self.roster = Some(r.clone());
             self.last_heard = now;
             self.lost_at = None;
@@ -171,7 +189,7 @@ impl Drone {
 
     /// The coalition this drone leads, as the mission's leader (until
     /// deposed) or successor.
-    fn led(&self) -> Option<usize> {
+    pub(super) fn led(&self) -> Option<usize> {
         match self.role {
             Role::Leader(_) if self.deposed => None,
             Role::Leader(k) => Some(k),
@@ -198,6 +216,7 @@ impl Drone {
         if let Some(w) = &mut self.watch {
             w.roster(r, now);
         }
+        self.leave_if_replaced(now);
     }
 
     /// Another drone leads this drone's coalition under a newer roster.
@@ -389,6 +408,59 @@ mod tests {
         // Older rosters are ignored.
         second.roster(&roster(2, &[]), Time(8 * S));
         assert_eq!(second.takeover_at(), Some(Time(20 * S)));
+    }
+
+    #[test]
+    fn a_member_is_replaced_only_by_a_roster_that_dropped_it() {
+        // Member 3 of sector 1, recruited as a replacement: the first
+        // roster it hears is older than its recruitment and names 5 there.
+        let mut w = Watch::new(0, 3, Time(0));
+        let stale = RosterMsg {
+            coalition: 0,
+            epoch: 4,
+            members: vec![RosterEntry {
+                follower: 5,
+                sector: 1,
+                battery_s: None,
+            }],
+        };
+        w.roster(&stale, Time(S));
+        assert!(!w.replaced(1), "a roster that never named it says nothing");
+        let with_me = RosterMsg {
+            epoch: 5,
+            members: vec![RosterEntry {
+                follower: 3,
+                sector: 1,
+                battery_s: None,
+            }],
+            ..stale.clone()
+        };
+        w.roster(&with_me, Time(2 * S));
+        assert!(!w.replaced(1));
+        // Dropped while silent, the sector open: still nobody else's.
+        let dropped = RosterMsg {
+            epoch: 6,
+            members: vec![],
+            ..stale.clone()
+        };
+        w.roster(&dropped, Time(3 * S));
+        assert!(!w.replaced(1));
+        // The sector given to 8: replaced.
+        let given = RosterMsg {
+            epoch: 7,
+            members: vec![RosterEntry {
+                follower: 8,
+                sector: 1,
+                battery_s: None,
+            }],
+            ..stale
+        };
+        w.roster(&given, Time(4 * S));
+        assert!(w.replaced(1));
+        assert!(
+            !w.replaced(0),
+            "another sector's holder is not its replacement"
+        );
     }
 
     #[test]

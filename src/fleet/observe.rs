@@ -42,6 +42,11 @@ impl SwarmObserver {
         }
     }
 
+    /// How many followers announced their identity.
+    pub fn identities_heard(&self) -> usize {
+        self.identities.len()
+    }
+
     /// The first identity follower `j` announced.
     pub fn identity(&self, j: u16) -> Option<&Response> {
         self.identities.get(&j)

@@ -222,9 +222,13 @@ impl Tracker {
     }
 
     /// True when every coalition has a leader on station, freshly reported,
-    /// that has flown at least one full clockwise lap round its station.
+    /// that has flown at least one full clockwise lap round its station;
+    /// a coalition whose leader was heard and is gone (silent, failed,
+    /// returning, landed) with no successor has none to wait for.
     pub fn leaders_lapped(&self) -> bool {
         let mut done = vec![false; self.coalitions];
+        let mut heard = vec![false; self.coalitions];
+        let mut alive = vec![false; self.coalitions];
         for (id, s) in &self.last {
             let fresh = self
                 .seen
@@ -238,11 +242,17 @@ impl Tracker {
                 .laps
                 .get(id)
                 .is_some_and(|(_, swept)| *swept >= std::f64::consts::TAU);
-            if fresh && lapped && k < self.coalitions {
+            if k >= self.coalitions {
+                continue;
+            }
+            heard[k] = true;
+            let gone = matches!(s.phase, Phase::Failed | Phase::Returning | Phase::Landed);
+            alive[k] |= fresh && !gone;
+            if fresh && lapped {
                 done[k] = true;
             }
         }
-        done.iter().all(|&d| d)
+        (0..self.coalitions).all(|k| done[k] || (heard[k] && !alive[k]))
     }
 
     /// Last known position of every system, local metres.

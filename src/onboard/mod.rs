@@ -186,7 +186,8 @@ impl Companion {
                     from,
                     phase,
                     battery_s,
-                } => self.drone.handle_status(from, phase, battery_s, t),
+                    station,
+                } => self.drone.handle_status(from, phase, battery_s, station, t),
                 SwarmIn::Roster { from, roster } => self.drone.handle_roster(from, &roster, t),
             }
         }

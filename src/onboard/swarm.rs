@@ -41,6 +41,8 @@ pub enum SwarmIn {
         phase: Phase,
         /// Flight time left on its battery, seconds.
         battery_s: Option<f64>,
+        /// The (coalition, sector) it reports holding, if any.
+        station: Option<(usize, usize)>,
     },
     /// A leader's roster, news to this endpoint (a newer epoch, or the
     /// acting leader's own repeat).
@@ -190,6 +192,8 @@ impl SwarmEndpoint {
                                     phase,
                                     battery_s: (st.battery_remaining != u16::MAX)
                                         .then_some(st.battery_remaining as f64),
+                                    station: (st.coalition != 255 && st.sector != 255)
+                                        .then_some((st.coalition as usize, st.sector as usize)),
                                 });
                             }
                         }

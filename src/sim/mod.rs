@@ -222,7 +222,8 @@ pub fn simulate(
             .map(|f| f.instance)
             .collect();
         let live: Vec<usize> = (0..n).filter(|j| !disabled.contains(&(c + j))).collect();
-        let can = invariants::fillable(&inst, &live);
+        // What the followers' own vehicles said they can do.
+        let can = invariants::fillable(&reported, &live);
         if flown.len() < can {
             let empty: Vec<(usize, usize)> = inst
                 .places()

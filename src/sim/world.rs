@@ -122,6 +122,8 @@ pub struct World {
     /// eligible followers), and since when that many have been covered.
     target: usize,
     enough_since: Option<f64>,
+    /// Identities the observer had heard when `target` was computed.
+    target_heard: usize,
 }
 
 /// The scenario of run seed `seed`: the mission's seed plus it, as
@@ -225,6 +227,7 @@ impl World {
             live,
             target,
             enough_since: None,
+            target_heard: 0,
             now: 0.0,
             tracker: Tracker::new(&inst),
             separation: Separation::new(mission.fleet.separation_m),
@@ -300,6 +303,9 @@ impl World {
         if now >= self.next_tick {
             self.next_tick = now + TICK_S;
             self.tracker.tick(now);
+            if self.observer.identities_heard() != self.target_heard {
+                self.retarget();
+            }
             let inst = self.inst.clone();
             self.checks.tick(&inst, &self.tracker, now);
             let held = |since: Option<f64>| {
@@ -322,12 +328,23 @@ impl World {
         true
     }
 
+    /// The places the live followers can fill, as their vehicles reported
+    /// them (the identities announced so far; the mission's until then).
+    fn retarget(&mut self) {
+        self.target_heard = self.observer.identities_heard();
+        self.target = if self.target_heard == 0 {
+            super::invariants::fillable(&self.inst, &self.live)
+        } else {
+            super::invariants::fillable(&self.observer.as_reported(&self.inst), &self.live)
+        };
+    }
+
     fn apply(&mut self, f: SimFault, now: f64) {
         tracing::debug!(fault = %f, now, "fault injected");
         let c = self.inst.coalitions.len();
         if f.disables() && f.instance >= c {
             self.live.retain(|&j| j != f.instance - c);
-            self.target = super::invariants::fillable(&self.inst, &self.live);
+            self.retarget();
         }
         match f.kind {
             SimFaultKind::Vehicle(k) => {

@@ -1,0 +1,83 @@
+//! Violations the fault campaigns of `firewatch simulate` found, each
+//! replayed from its seed after its fix (docs/simulation.md, "What the
+//! campaigns found"). Each test fails on the code before its fix.
+
+use std::path::Path;
+
+use firewatch::model::Mission;
+use firewatch::sim::campaign::FaultPlan;
+use firewatch::sim::{default_limit_s, simulate, MissionOutcome};
+
+fn fig4() -> Mission {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("mission_configs/paper_fig4.toml");
+    Mission::load(&p).expect("the mission file")
+}
+
+/// Seed `seed` of `m` with the faults `--faults random` draws for it.
+fn replay(m: &Mission, seed: u64) -> MissionOutcome {
+    let faults = FaultPlan::Random.faults(m, seed);
+    println!(
+        "seed {seed}: {:?}",
+        faults.iter().map(|f| f.to_string()).collect::<Vec<_>>()
+    );
+    simulate(m, seed, &faults, default_limit_s(m)).unwrap()
+}
+
+fn broken(o: &MissionOutcome, invariant: &str) -> Vec<String> {
+    o.record
+        .violations
+        .iter()
+        .filter(|v| v.invariant == invariant)
+        .map(|v| format!("{:.1} s: {}", v.t_s, v.message))
+        .collect()
+}
+
+#[test]
+fn a_member_replaced_while_it_was_silent_leaves_its_sector_to_the_replacement() {
+    // Fig. 4 seeds 9 and 166: a member whose statuses stopped for 10 s was
+    // dropped and its sector given to a spare; back, it went on orbiting
+    // beside the spare (coalition 2 sector 1 orbited by systems 5 and 10
+    // from 233 s; 8 and 14 from 299 s, 0.5 m apart). It now hears the
+    // roster that gave its sector away and returns to launch.
+    let m = fig4();
+    for seed in [9, 166] {
+        let o = replay(&m, seed);
+        let v = broken(&o, "one-holder-per-sector");
+        assert!(v.is_empty(), "seed {seed}: {v:?}");
+        let s = broken(&o, "separation");
+        assert!(s.is_empty(), "seed {seed}: {s:?}");
+    }
+}
+
+#[test]
+fn the_places_to_cover_are_those_the_vehicles_say_they_can_fill() {
+    // Fig. 4 seed 42 without faults: the followers announce the flight
+    // time their autopilot reports (BATTERY_STATUS time_remaining, whole
+    // seconds), a fraction of a second under the seed's; one follower
+    // eligible by the seed's figure is not by its own, the optimum from
+    // the reported identities fills 2 places, and the simulation waited
+    // for the seed's 3 until its batteries ran out. The places to cover
+    // are now counted from the identities the followers announced.
+    let m = fig4();
+    let o = simulate(&m, 42, &[], default_limit_s(&m)).unwrap();
+    assert!(o.record.violations.is_empty(), "{:?}", o.record.violations);
+    assert!(
+        o.record.end_s < m.mission.mission_time_s,
+        "ended at {} s",
+        o.record.end_s
+    );
+}
+
+#[test]
+fn a_mission_whose_leader_died_with_no_member_ends_once_the_rest_is_covered() {
+    // Fig. 4 seed 164: leader 0 died at 18 s with no member (none was
+    // eligible for its coalition); the end waited for its loiter lap,
+    // which could never come, until the batteries of the others ran out
+    // (0 of 6 places covered at 900 s). A coalition whose leader is gone
+    // with no successor no longer holds the end back.
+    let m = fig4();
+    let o = replay(&m, 164);
+    assert!(o.record.end_s < 600.0, "ended at {} s", o.record.end_s);
+    let v = broken(&o, "fillable-places-covered");
+    assert!(v.is_empty(), "{v:?}");
+}
