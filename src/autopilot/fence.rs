@@ -17,8 +17,20 @@
 //! comes, a PARAM_SET again until its PARAM_VALUE; after [`MAX_TRIES`]
 //! the upload fails with the phase it was in. Every MISSION_ACK is
 //! handled: ACCEPTED after the last item ends the upload, INVALID_SEQUENCE
-//! (an item the vehicle did not expect) is waited out, every other result
-//! fails the upload with that result. Pure: `handle(msg, now)`,
+//! (an item the vehicle did not expect) is waited out, DENIED to the count
+//! is "busy, not yet" (ArduPilot's MissionItemProtocol.cpp denies a second
+//! uploader while another one's upload runs, until it completes or has
+//! been silent for 8 s): MISSION_COUNT goes again after [`BUSY_RETRY_S`],
+//! as a try; every other result fails the upload with that result.
+//!
+//! Only the vehicle's requests and acks addressed to the companion
+//! (target system and component, or 0) are its own: on a link shared with
+//! a ground station (SITL's TCP port serves every client, a MAVLink router
+//! forwards everything to everyone) the vehicle's DENIED to a ground
+//! station's download, or its requests to another uploader, pass by.
+//! ArduPilot addresses them to the sender (`send_mission_ack` and
+//! `queued_request_send` in MissionItemProtocol.cpp), PX4 to its transfer
+//! partner (src/modules/mavlink/mavlink_mission.cpp). Pure: `handle(msg, now)`,
 //! `handle_timeout(now)`, `poll_transmit()`, `poll_timeout()`,
 //! `outcome()`. The Adapter runs it beside the flight plan
 //! ([`super::Adapter::upload_fence`]).
@@ -33,10 +45,14 @@ use mavlink::dialects::ardupilotmega::{
 };
 
 use super::family::Family;
-use super::AUTOPILOT_COMPONENT;
+use super::{AUTOPILOT_COMPONENT, COMPANION_COMPONENT};
 
 /// Seconds between tries of a wait.
 pub const RETRY_S: f64 = 1.5;
+/// Seconds before MISSION_COUNT goes again after a DENIED (the vehicle is
+/// taking another uploader's fence): [`MAX_TRIES`] of them outlast
+/// ArduPilot's 8 s upload timeout.
+pub const BUSY_RETRY_S: f64 = 2.0;
 /// Tries of one wait before the upload fails.
 pub const MAX_TRIES: u32 = 5;
 
@@ -297,22 +313,28 @@ impl FenceUpload {
         }
     }
 
+    /// A fence-protocol frame addressed to the companion (or to all).
+    fn for_us(&self, mission_type: MavMissionType, system: u8, component: u8) -> bool {
+        mission_type == MavMissionType::MAV_MISSION_TYPE_FENCE
+            && (system == 0 || system == self.target)
+            && (component == 0 || component == COMPANION_COMPONENT)
+    }
+
     /// A frame from the vehicle's autopilot arrived at `now`.
     pub fn handle(&mut self, msg: &MavMessage, now: f64) {
-        let fence = MavMissionType::MAV_MISSION_TYPE_FENCE;
         match (msg, self.phase.clone()) {
             (MavMessage::MISSION_REQUEST_INT(r), Phase::Count | Phase::Items { .. })
-                if r.mission_type == fence =>
+                if self.for_us(r.mission_type, r.target_system, r.target_component) =>
             {
                 self.requested(r.seq, now)
             }
             (MavMessage::MISSION_REQUEST(r), Phase::Count | Phase::Items { .. })
-                if r.mission_type == fence =>
+                if self.for_us(r.mission_type, r.target_system, r.target_component) =>
             {
                 self.requested(r.seq, now)
             }
             (MavMessage::MISSION_ACK(a), Phase::Count | Phase::Items { .. })
-                if a.mission_type == fence =>
+                if self.for_us(a.mission_type, a.target_system, a.target_component) =>
             {
                 self.acked(a.mavtype, now)
             }
@@ -346,6 +368,10 @@ impl FenceUpload {
             // Accepted before the last item, or an item out of turn: the
             // vehicle asks again for what it wants.
             (MAV_MISSION_ACCEPTED | MAV_MISSION_INVALID_SEQUENCE, _) => {}
+            // Busy with another uploader: the count again a little later.
+            (MAV_MISSION_DENIED, Phase::Count) if self.tries < MAX_TRIES => {
+                self.next_at = now + BUSY_RETRY_S;
+            }
             (result, _) => {
                 let phase = self.phase_name();
                 self.finish(Err(FenceFailure::Rejected { phase, result }));
@@ -377,6 +403,132 @@ mod tests {
             exclusions: vec![vec![(45.004, 7.004), (45.004, 7.005), (45.005, 7.005)]],
             alt_max_m: 120.0,
         }
+    }
+
+    const GCS: (u8, u8) = (255, 190);
+    const US: (u8, u8) = (1, COMPANION_COMPONENT);
+
+    fn ack_to(to: (u8, u8), result: MavMissionResult) -> MavMessage {
+        MavMessage::MISSION_ACK(apm::MISSION_ACK_DATA {
+            target_system: to.0,
+            target_component: to.1,
+            mavtype: result,
+            mission_type: MavMissionType::MAV_MISSION_TYPE_FENCE,
+            ..Default::default()
+        })
+    }
+
+    fn request_to(to: (u8, u8), seq: u16) -> MavMessage {
+        MavMessage::MISSION_REQUEST_INT(apm::MISSION_REQUEST_INT_DATA {
+            seq,
+            target_system: to.0,
+            target_component: to.1,
+            mission_type: MavMissionType::MAV_MISSION_TYPE_FENCE,
+        })
+    }
+
+    /// Answer what the upload sent at `now` as an ArduPilot would; a count
+    /// before `busy_until` is DENIED (another uploader holds the fence).
+    fn answer(u: &mut FenceUpload, now: f64, busy_until: f64, sent: &mut Vec<MavMessage>) {
+        use MavMissionResult::*;
+        while let Some(m) = u.poll_transmit() {
+            sent.push(m.clone());
+            let reply = match &m {
+                MavMessage::MISSION_COUNT(_) if now < busy_until => ack_to(US, MAV_MISSION_DENIED),
+                MavMessage::MISSION_COUNT(_) => request_to(US, 0),
+                MavMessage::MISSION_ITEM_INT(i) if (i.seq as usize) + 1 < u.items.len() => {
+                    request_to(US, i.seq + 1)
+                }
+                MavMessage::MISSION_ITEM_INT(_) => ack_to(US, MAV_MISSION_ACCEPTED),
+                MavMessage::PARAM_SET(p) => MavMessage::PARAM_VALUE(apm::PARAM_VALUE_DATA {
+                    param_value: p.param_value,
+                    param_id: p.param_id,
+                    param_type: p.param_type,
+                    ..Default::default()
+                }),
+                _ => continue,
+            };
+            u.handle(&reply, now);
+        }
+    }
+
+    /// Run `u` against [`answer`] to its outcome: what it sent.
+    fn run(u: &mut FenceUpload, busy_until: f64) -> Vec<MavMessage> {
+        let mut sent = Vec::new();
+        let mut now = 0.0;
+        loop {
+            answer(u, now, busy_until, &mut sent);
+            if u.outcome().is_some() {
+                return sent;
+            }
+            now = u.poll_timeout().unwrap();
+            u.handle_timeout(now);
+        }
+    }
+
+    fn counts(sent: &[MavMessage]) -> usize {
+        sent.iter()
+            .filter(|m| matches!(m, MavMessage::MISSION_COUNT(_)))
+            .count()
+    }
+
+    #[test]
+    fn a_ground_stations_acks_and_requests_on_a_shared_link_pass_by() {
+        let mut u = FenceUpload::start(&spec(), 1, Family::ArduCopter, 0.0).unwrap();
+        let count = u.poll_transmit();
+        assert!(matches!(count, Some(MavMessage::MISSION_COUNT(_))));
+        // The vehicle denies a ground station's download while our upload
+        // runs, and asks another uploader for its items; another drone's
+        // companion hears its own vehicle on a shared router: not for us.
+        u.handle(&ack_to(GCS, MavMissionResult::MAV_MISSION_DENIED), 0.1);
+        let other_companion = (2, COMPANION_COMPONENT);
+        u.handle(
+            &ack_to(other_companion, MavMissionResult::MAV_MISSION_ERROR),
+            0.1,
+        );
+        // Nor is the ack to another component of the drone's own system.
+        u.handle(&ack_to((1, 190), MavMissionResult::MAV_MISSION_ERROR), 0.1);
+        u.handle(&ack_to(GCS, MavMissionResult::MAV_MISSION_ERROR), 0.1);
+        u.handle(&request_to(GCS, 3), 0.1);
+        assert_eq!(u.outcome(), None);
+        assert_eq!(
+            u.poll_transmit(),
+            None,
+            "nothing sent for the ground station"
+        );
+        assert_eq!(u.poll_timeout(), Some(RETRY_S), "our count not put off");
+        // A broadcast request is ours.
+        u.handle(&request_to((0, 0), 0), 0.2);
+        let sent = run(&mut u, 0.0);
+        assert_eq!(u.outcome(), Some(&Ok(())));
+        let items: Vec<u16> = sent
+            .iter()
+            .filter_map(|m| match m {
+                MavMessage::MISSION_ITEM_INT(i) => Some(i.seq),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(items, (0..7).collect::<Vec<_>>(), "each item once");
+    }
+
+    #[test]
+    fn a_denied_count_goes_again_until_the_vehicle_is_free() {
+        // Busy until 5 s: counts at 0, 2 and 4 s denied, the one at 6 s taken.
+        let mut u = FenceUpload::start(&spec(), 1, Family::ArduCopter, 0.0).unwrap();
+        let sent = run(&mut u, 5.0);
+        assert_eq!(u.outcome(), Some(&Ok(())));
+        assert_eq!(counts(&sent), 4);
+        // Busy for good: DENIED after the last try.
+        let mut u = FenceUpload::start(&spec(), 1, Family::ArduCopter, 0.0).unwrap();
+        let sent = run(&mut u, f64::INFINITY);
+        assert_eq!(counts(&sent), MAX_TRIES as usize);
+        assert_eq!(
+            u.outcome(),
+            Some(&Err(FenceFailure::Rejected {
+                phase: "count".into(),
+                result: MavMissionResult::MAV_MISSION_DENIED,
+            }))
+        );
     }
 
     #[test]
