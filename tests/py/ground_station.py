@@ -1,7 +1,8 @@
 """What the pymavlink flight scripts share: connect to an emulated
-ArduPilot vehicle as a ground station (system 255, component 190), check
-its heartbeat, ask for every stream, and wait for messages and acks in
-simulated time. Any expectation that fails prints FAIL and exits 1."""
+vehicle as a ground station (system 255, component 190): an ArduPilot
+vehicle on its TCP port, or a PX4 on its GCS link (`udpin:`); check its
+heartbeat, ask an ArduPilot for every stream, and wait for messages and
+acks in simulated time. Any expectation that fails prints FAIL and exits 1."""
 
 import sys
 import time
@@ -15,18 +16,25 @@ def fail(msg):
 
 
 class GroundStation:
-    def __init__(self, port, speedup, vehicle_type, name, stream_hz):
+    def __init__(self, port, speedup, vehicle_type, name, stream_hz, px4=False):
+        """`px4`: listen on PX4's GCS link (UDP `port`), which streams
+        without being asked; otherwise connect to ArduPilot's TCP `port`
+        and ask for every stream at `stream_hz`."""
         self.speedup = speedup
-        self.m = mavutil.mavlink_connection(f"tcp:127.0.0.1:{port}", source_system=255, source_component=190)
-        hb = self.m.wait_heartbeat(timeout=10)
+        self.px4 = px4
+        address = f"udpin:127.0.0.1:{port}" if px4 else f"tcp:127.0.0.1:{port}"
+        autopilot = mavutil.mavlink.MAV_AUTOPILOT_PX4 if px4 else mavutil.mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
+        self.m = mavutil.mavlink_connection(address, source_system=255, source_component=190)
+        hb = self.m.wait_heartbeat(timeout=20)
         if hb is None:
             fail("no heartbeat")
-        if hb.autopilot != mavutil.mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA or hb.type != vehicle_type:
+        if hb.autopilot != autopilot or hb.type != vehicle_type:
             fail(f"heartbeat is not an {name}: {hb}")
         self.heartbeat = hb
-        self.m.mav.request_data_stream_send(
-            self.m.target_system, self.m.target_component, mavutil.mavlink.MAV_DATA_STREAM_ALL, stream_hz, 1
-        )
+        if not px4:
+            self.m.mav.request_data_stream_send(
+                self.m.target_system, self.m.target_component, mavutil.mavlink.MAV_DATA_STREAM_ALL, stream_hz, 1
+            )
 
     def sim(self, seconds):
         """Wall-clock timeout for `seconds` of simulated time, with slack."""
@@ -73,3 +81,18 @@ class GroundStation:
             reasons.append(reason)
             time.sleep(1.0 / self.speedup)
         fail(f"not armed after {seconds} s: {reasons[-1:]}")
+
+    def arm_by_command(self, seconds=60):
+        """Arm with MAV_CMD_COMPONENT_ARM_DISARM as QGroundControl arms a
+        PX4, taking a refusal as "not yet" until `seconds` of simulated time
+        have passed."""
+        arm = mavutil.mavlink.MAV_CMD_COMPONENT_ARM_DISARM
+        deadline = time.time() + self.sim(seconds)
+        while True:
+            self.m.mav.command_long_send(self.m.target_system, self.m.target_component, arm, 0, 1, 0, 0, 0, 0, 0, 0)
+            a = self.ack(arm)
+            if a.result == 0:
+                return
+            if time.time() > deadline:
+                fail(f"not armed: {a.result}")
+            time.sleep(1.0 / self.speedup)
