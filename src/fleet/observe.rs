@@ -96,6 +96,7 @@ impl SwarmObserver {
             }
             match (r.from, r.to) {
                 (Addr::Leader(_), Addr::Leader(_)) => {
+                    tracing::warn!(from = ?r.from, to = ?r.to, system = h.system_id, msg = ?r.msg, "a leader's frame to a leader");
                     self.leader_to_leader += 1;
                     self.leader_frames += 1;
                 }

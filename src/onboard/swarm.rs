@@ -71,6 +71,10 @@ pub struct SwarmCounters {
     /// frames replayed (its verifier keeps no stream of its own frames, so
     /// they would pass as new).
     pub own: u64,
+    /// Frames this drone, leading a coalition, did not send because their
+    /// recipient leads one now (a follower that succeeded a leader): no
+    /// leader talks to a leader.
+    pub not_to_a_leader: u64,
 }
 
 impl SwarmCounters {
@@ -135,10 +139,32 @@ impl SwarmEndpoint {
 
     /// Queue a negotiation message, signed at `ts`.
     pub fn send(&mut self, t: &Transmit, ts: Timestamp) {
+        if self.leader_to_leader(t) {
+            self.counters.not_to_a_leader += 1;
+            tracing::debug!(to = ?t.to, "not sent: its recipient leads a coalition now");
+            return;
+        }
         match self.ids.encode(t) {
             Ok(m) => self.queue(&m, ts),
             Err(e) => tracing::warn!(error = %e, "swarm message without an address"),
         }
+    }
+
+    /// True when `t` goes from a leader to a drone that leads a coalition
+    /// (by the rosters heard so far).
+    fn leader_to_leader(&self, t: &Transmit) -> bool {
+        let from_leader = matches!(self.ids.addr(self.sysid), Some(Addr::Leader(_)));
+        let to_leader = match t.to {
+            Addr::Leader(_) => true,
+            Addr::Follower(_) => self
+                .ids
+                .system_id(t.to)
+                .ok()
+                .and_then(|s| self.ids.addr(s))
+                .is_some_and(|a| matches!(a, Addr::Leader(_))),
+            Addr::Followers | Addr::Leaders => false,
+        };
+        from_leader && to_leader
     }
 
     /// Queue this companion's FW_STATUS at simulated time `now`, signed at
