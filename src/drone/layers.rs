@@ -1,9 +1,21 @@
 //! Altitude layers: how the fleet keeps its vehicles apart in height, as
 //! crewed fire aviation separates aircraft over a fire by altitude band.
 //!
-//! - Leaders loiter at `fleet.leader_alt_m` over their coalition centres;
-//!   the placement keeps those centres apart (two zones do not overlap), so
-//!   no two leader circles meet.
+//! - Leaders fly above the followers, in bands `fleet.separation_m` apart
+//!   from `fleet.leader_alt_m` up to `leader_alt_m + LEADER_BAND_ROOM_M`
+//!   (30 m): `BL = floor(LEADER_BAND_ROOM_M / separation_m) + 1` bands (3
+//!   with the defaults: 120, 135, 150 m). The leader of coalition `k` climbs,
+//!   transits and loiters in band `k mod BL`. Leaders start from one launch
+//!   site and fly to different centres, so their climbs and transits cross;
+//!   with one band each (`k < BL`) they never share a level. Their loiters
+//!   are apart anyway: the placement keeps the centres apart (two zones do
+//!   not overlap), so no two leader circles meet, and leaders `k` and
+//!   `k + BL` that share a band do so over zones that do not overlap. The
+//!   fence's ceiling lies above the top of that room
+//!   ([`super::fence::mission_fence`]), so it is above every leader band
+//!   whatever the separation; a mission of two or more coalitions whose
+//!   separation leaves room for a single leader band exits 2 at
+//!   `fleet.separation_m`.
 //! - Followers fly below the leaders, in bands `fleet.separation_m` apart
 //!   from `fleet.follower_alt_m` up to `leader_alt_m - separation_m`:
 //!   `B = floor((leader_alt_m - separation_m - follower_alt_m) / separation_m) + 1`
@@ -17,11 +29,17 @@
 //!   `c * S + s` agree modulo `B`, so most crossing tracks are in different
 //!   bands; the run's report measures the closest approach that remains
 //!   (`crate::model::separation`).
+//! - A successor (a follower that leads an orphaned coalition,
+//!   [`super::succession`]) keeps orbiting its own sector in its sector's
+//!   band: it does not climb to its coalition's leader band, where the lost
+//!   leader's vehicle may still loiter over the centre (a leader whose
+//!   companion or link failed, not its airframe), and its climb would cross
+//!   the bands of its neighbours' orbits.
 //!
 //! Each drone computes its band from its own assignment: no message.
 
-use super::Flight;
-use crate::model::mission::follower_bands;
+use super::{Flight, Role};
+use crate::model::mission::{follower_bands, leader_bands as leader_band_count};
 
 /// Number of follower bands below the leaders.
 /// (At least 1: a mission's validation asks for one band per sector.)
@@ -32,6 +50,35 @@ pub fn bands(flight: &Flight) -> usize {
         flight.separation_m,
     )
     .max(1)
+}
+
+/// Number of leader bands from `leader_alt_m` up.
+pub fn leader_bands(flight: &Flight) -> usize {
+    leader_band_count(flight.separation_m)
+}
+
+/// Altitude above home, metres, of the leader of `coalition`.
+pub fn leader_band_alt_m(flight: &Flight, coalition: usize) -> f64 {
+    let band = coalition % leader_bands(flight);
+    flight.leader_alt_m + band as f64 * flight.separation_m
+}
+
+/// Altitude above home, metres, a drone of `role` flies as a leader: its
+/// coalition's leader band ([`leader_band_alt_m`]); the lowest leader band
+/// for a follower, which never flies as one (a successor keeps its sector's
+/// band, see the module's documentation).
+pub fn leader_alt_m(flight: &Flight, role: Role) -> f64 {
+    match role {
+        Role::Leader(k) => leader_band_alt_m(flight, k),
+        Role::Follower(_) => flight.leader_alt_m,
+    }
+}
+
+/// The highest leader band of a mission of `coalitions` coalitions, metres
+/// above home.
+pub fn top_leader_alt_m(flight: &Flight, coalitions: usize) -> f64 {
+    let used = coalitions.clamp(1, leader_bands(flight));
+    leader_band_alt_m(flight, used - 1)
 }
 
 /// Altitude above home, metres, of the follower of `sector` of `coalition`
@@ -63,6 +110,39 @@ mod tests {
         let alts: Vec<f64> = (0..5).map(|s| follower_alt_m(&f, 0, s, 5)).collect();
         assert_eq!(alts, [40.0, 55.0, 70.0, 85.0, 100.0]);
         assert!(alts.iter().all(|a| a + f.separation_m <= f.leader_alt_m));
+    }
+
+    #[test]
+    fn three_leader_bands_above_the_followers_with_the_defaults() {
+        let f = flight();
+        assert_eq!(leader_bands(&f), 3);
+        let alts: Vec<f64> = (0..5).map(|k| leader_alt_m(&f, Role::Leader(k))).collect();
+        assert_eq!(alts, [120.0, 135.0, 150.0, 120.0, 135.0]);
+        assert_eq!(top_leader_alt_m(&f, 1), 120.0);
+        assert_eq!(top_leader_alt_m(&f, 2), 135.0);
+        assert_eq!(top_leader_alt_m(&f, 9), 150.0);
+        // Every leader band is a separation above the top follower band.
+        let top_follower = follower_alt_m(&f, 0, bands(&f) - 1, bands(&f));
+        assert!(alts.iter().all(|a| a - top_follower >= f.separation_m));
+    }
+
+    #[test]
+    fn leaders_of_a_launch_site_never_share_a_band_up_to_the_band_count() {
+        for sep in [5.0, 7.5, 10.0, 15.0, 20.0, 30.0] {
+            let f = Flight {
+                separation_m: sep,
+                ..flight()
+            };
+            let n = leader_bands(&f);
+            assert!(n >= 2, "{sep}");
+            let mut alts: Vec<f64> = (0..n).map(|k| leader_band_alt_m(&f, k)).collect();
+            alts.sort_by(f64::total_cmp);
+            for w in alts.windows(2) {
+                assert!(w[1] - w[0] >= sep, "separation {sep}: {alts:?}");
+            }
+            let top = top_leader_alt_m(&f, n);
+            assert!(top <= f.leader_alt_m + crate::model::mission::LEADER_BAND_ROOM_M);
+        }
     }
 
     #[test]

@@ -70,14 +70,14 @@ pub struct Flight {
     pub follower_alt_m: f64,
     /// Followers' orbit speed, m/s.
     pub orbit_speed_mps: f64,
-    /// Leaders' loiter altitude above home, metres.
+    /// The lowest leaders' band, metres above home ([`layers`]).
     pub leader_alt_m: f64,
     /// Leaders' loiter radius, metres.
     pub leader_loiter_radius_m: f64,
     /// Seconds a takeoff from the ground waits for the vehicle (armable,
     /// arming and takeoff accepted) before the drone reports FAILED.
     pub takeoff_deadline_s: f64,
-    /// Height between follower altitude bands, metres ([`layers`]).
+    /// Height between altitude bands, metres ([`layers`]).
     pub separation_m: f64,
 }
 
@@ -218,7 +218,7 @@ impl Drone {
             // Leaders fly to the fire at once and form their coalition
             // meanwhile.
             d.intents.push(Intent::Takeoff {
-                alt_m: flight.leader_alt_m,
+                alt_m: layers::leader_alt_m(&flight, role),
             });
         }
         d
@@ -470,7 +470,7 @@ impl Drone {
                 Some(Intent::Loiter {
                     lat,
                     lon,
-                    alt_m: self.flight.leader_alt_m,
+                    alt_m: layers::leader_alt_m(&self.flight, self.role),
                     radius_m: self.flight.leader_loiter_radius_m,
                     clockwise: true,
                 })

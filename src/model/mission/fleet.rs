@@ -140,6 +140,22 @@ pub const ENDPOINT_PREFIXES: [&str; 6] = [
     "serial:",
 ];
 
+/// Room above `fleet.leader_alt_m` for the leaders' altitude bands, metres:
+/// leader bands lie from `leader_alt_m` up to `leader_alt_m + LEADER_BAND_ROOM_M`
+/// (the rule is in `crate::drone::layers`), and the fence's ceiling is set
+/// above that room (`crate::drone::fence`).
+pub const LEADER_BAND_ROOM_M: f64 = 30.0;
+
+/// Leader altitude bands `separation_m` apart from `leader_alt_m` up to
+/// `leader_alt_m + LEADER_BAND_ROOM_M`: 3 with the default 15 m; 1 (every
+/// leader at `leader_alt_m`) when the separation is wider than the room.
+pub fn leader_bands(separation_m: f64) -> usize {
+    if !(separation_m > 0.0 && separation_m.is_finite()) {
+        return 1;
+    }
+    (LEADER_BAND_ROOM_M / separation_m).floor() as usize + 1
+}
+
 /// Follower altitude bands `separation_m` apart from `follower_alt_m` up to
 /// `leader_alt_m - separation_m` (the rule is in `crate::drone::layers`);
 /// 0 when the followers' altitude leaves no room below the leaders.
@@ -290,6 +306,16 @@ mod tests {
             5
         );
         assert_eq!(follower_bands(110.0, 120.0, 15.0), 0);
+    }
+
+    #[test]
+    fn three_leader_bands_above_the_followers_by_default() {
+        let f = FleetSection::default();
+        assert_eq!(leader_bands(f.separation_m), 3);
+        assert_eq!(leader_bands(10.0), 4);
+        assert_eq!(leader_bands(30.0), 2);
+        assert_eq!(leader_bands(31.0), 1);
+        assert_eq!(leader_bands(f64::NAN), 1);
     }
 
     #[test]

@@ -20,8 +20,8 @@ mod validate;
 
 pub use field::Field;
 pub use fleet::{
-    follower_bands, ArdupilotLink, Autopilot, EmulatorBoot, FleetSection,
-    DEFAULT_TAKEOFF_DEADLINE_S,
+    follower_bands, leader_bands, ArdupilotLink, Autopilot, EmulatorBoot, FleetSection,
+    DEFAULT_TAKEOFF_DEADLINE_S, LEADER_BAND_ROOM_M,
 };
 pub use network::NetworkSection;
 pub use roster::{Home, RosterDrone, RosterRole};

@@ -253,6 +253,24 @@ impl Mission {
                 ),
             );
         }
+        // Leaders launch together and fly to different centres: each needs a
+        // band of its own above the followers, under the fence's ceiling
+        // (crate::drone::layers, crate::drone::fence).
+        let leader_bands = super::leader_bands(f.separation_m);
+        if self.coalitions.count >= 2 && leader_bands < 2 {
+            return bad(
+                "fleet.separation_m",
+                format!(
+                    "{} leaders need altitude bands fleet.separation_m apart within {} m above \
+                     fleet.leader_alt_m (under the fence's ceiling); separation_m = {} leaves room \
+                     for {leader_bands}: use separation_m <= {}",
+                    self.coalitions.count,
+                    super::LEADER_BAND_ROOM_M,
+                    f.separation_m,
+                    super::LEADER_BAND_ROOM_M
+                ),
+            );
+        }
         Ok(())
     }
 }
