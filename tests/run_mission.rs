@@ -4,9 +4,15 @@
 //! with one change each, or the small mission of tests/missions, and check
 //! the report the runner wrote. ArduPilot
 //! vehicles are on TCP (SITL's SERIAL0) unless a test puts them on UDP.
+//! The Fig. 3 run with ArduCopter followers also replays its tlogs with
+//! pymavlink (tests/py/tlog_separation.py: needs the venv tests/run
+//! installs; fails, never skips, without it).
+
+mod common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::time::Duration;
 
 use serde_json::Value;
 
@@ -98,6 +104,22 @@ fn fig3_with_arducopter_followers_reaches_full_coverage_at_the_optimum() {
     for f in ["mission.png", "mission.svg", "mission.geojson"] {
         assert!(Path::new(&out.join(f)).exists(), "{f}");
     }
+    // Kept apart (issue 12): the tlogs' closest approach between airborne
+    // vehicles is at least fleet.separation_m and is the report's.
+    let separation = common::run_script(
+        "tlog_separation.py",
+        &[
+            out.join("tlog").display().to_string(),
+            out.join("report.json").display().to_string(),
+            "--require-min".to_owned(),
+        ],
+        Duration::from_secs(300),
+    );
+    println!("{separation}");
+    assert!(
+        separation.contains("\nOK"),
+        "tlog_separation.py said:\n{separation}"
+    );
 }
 
 /// The mission with its ArduPilot vehicles on UDP (as SITL with `--serial0

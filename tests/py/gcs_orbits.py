@@ -20,7 +20,12 @@ listener's data alone (the report only for the comparison):
   its coalition centre (FW_STATUS sector_lat/lon of a leader) at a mean
   distance within 20 % of the radius its autopilot flies for the mission's
   loiter radius (report.json's leader_flown_radius_m: ArduPlane scales it
-  by EAS2TAS^2 and flies outside it), never beyond 2x that radius;
+  by EAS2TAS^2 and flies outside it), never beyond 2x that radius, at
+  the altitude of its band (mean relative altitude within LEADER_ALT_TOL_M
+  of fleet.leader_alt_m + (k mod BL) * fleet.separation_m for coalition k,
+  BL = floor(LEADER_BAND_ROOM_M / separation_m) + 1, the rule of
+  src/drone/layers.rs), and no two leaders in one band when there are no
+  more coalitions than bands;
 - the listener's system id -> (leader?, coalition, sector) equals the
   report's `drones`.
 
@@ -43,6 +48,11 @@ LEADER_FACTOR = 2.0
 BACKSTEP_MAX = 0.05
 EARTH_M = 6_371_000.0
 ALT_TOL_M = 2.0
+# A plane's loiter holds its altitude less tightly than a copter's orbit.
+LEADER_ALT_TOL_M = 5.0
+# Room above fleet.leader_alt_m for the leaders' bands
+# (firewatch::model::mission::LEADER_BAND_ROOM_M).
+LEADER_BAND_ROOM_M = 30.0
 
 
 def band_alt(fleet, sectors, coalition, sector):
@@ -52,6 +62,19 @@ def band_alt(fleet, sectors, coalition, sector):
     sep = float(fleet.get("separation_m", 15.0))
     bands = max(1, int((high - sep - low) // sep) + 1)
     return low + ((coalition * sectors + sector) % bands) * sep
+
+
+def leader_bands(fleet):
+    """The number of leader bands (src/drone/layers.rs)."""
+    sep = float(fleet.get("separation_m", 15.0))
+    return int(LEADER_BAND_ROOM_M // sep) + 1
+
+
+def leader_band_alt(fleet, coalition):
+    """The altitude of a leader's band (src/drone/layers.rs)."""
+    low = float(fleet.get("leader_alt_m", 120.0))
+    sep = float(fleet.get("separation_m", 15.0))
+    return low + (coalition % leader_bands(fleet)) * sep
 
 
 def local(lat0, lon0, lat, lon):
@@ -160,6 +183,7 @@ def main():
         if len(set(alts)) != len(alts):
             failures.append(f"coalition {c}: two followers orbit in one band: {sorted(alts)} m")
 
+    leader_alts = []
     for sysid in sorted(systems):
         st = systems[sysid]["status"]
         if st is None or st["role"] != "LEADER":
@@ -172,16 +196,24 @@ def main():
         lat0, lon0 = st["sector_lat"], st["sector_lon"]
         dist = [math.hypot(*local(lat0, lon0, p[1], p[2])) for p in pts]
         mean = statistics.fmean(dist)
+        alt = statistics.fmean(p[3] for p in pts)
+        want_alt = leader_band_alt(fleet, st["coalition"])
+        leader_alts.append(round(alt))
         print(
             f"{tag}: {mean:.0f} m mean, {max(dist):.0f} m max from its coalition centre "
             f"(loiter radius {asked_r:.0f} m asked, {loiter_r:.1f} m flown, {100 * (mean / loiter_r - 1):+.1f} %) "
             f"over {pts[-1][0] - pts[0][0]:.1f} s of {span:.1f} s loitering, "
-            f"{statistics.fmean(p[4] for p in pts):.1f} m/s"
+            f"{statistics.fmean(p[4] for p in pts):.1f} m/s, alt {alt:.1f} m (band {want_alt:.0f} m)"
         )
+        if abs(alt - want_alt) > LEADER_ALT_TOL_M:
+            failures.append(f"{tag}: loiters at {alt:.1f} m, its band is {want_alt:.0f} m")
         if abs(mean / loiter_r - 1) > RADIUS_TOL:
             failures.append(f"{tag}: mean distance {mean:.1f} m against the {loiter_r:.1f} m flown radius")
         if max(dist) > LEADER_FACTOR * loiter_r:
             failures.append(f"{tag}: {max(dist):.0f} m from its centre, over {LEADER_FACTOR}x {loiter_r:.1f} m")
+
+    if len(leader_alts) <= leader_bands(fleet) and len(set(leader_alts)) != len(leader_alts):
+        failures.append(f"two leaders loiter in one band: {sorted(leader_alts)} m")
 
     seen = {
         sysid: (s["status"]["role"] == "LEADER", s["status"]["coalition"], s["status"]["sector"])

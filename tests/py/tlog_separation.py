@@ -1,7 +1,7 @@
 """The closest approach of two airborne vehicles, from a run's tlogs
-(tests/gcs_listener.rs).
+(tests/gcs_listener.rs, tests/run_mission.rs).
 
-    tlog_separation.py TLOG_DIR REPORT_JSON
+    tlog_separation.py TLOG_DIR REPORT_JSON [--require-min]
 
 Reads every TLOG_DIR/*.tlog with pymavlink, as a user would replay a flight,
 and takes each vehicle's GLOBAL_POSITION_INT track (the tlog's timestamps).
@@ -12,7 +12,9 @@ and the 3-D distance taken (east/north on a local tangent plane, altitude
 above mean sea level). Prints the closest approach and the pairs closer than
 the report's separation minimum, compares them with report.json's
 `separation` (distance within 1 m, same pair, same pairs closer), then OK;
-exits 1 with the differences.
+exits 1 with the differences. With --require-min it also fails when the
+tlogs' closest approach is under the separation minimum (the altitude
+layers of src/drone/layers.rs must keep every pair that far apart).
 """
 
 import bisect
@@ -47,6 +49,7 @@ def tracks(tlog_dir):
 
 def main():
     tlog_dir, report_path = sys.argv[1:3]
+    require_min = "--require-min" in sys.argv[3:]
     with open(report_path) as f:
         report = json.load(f)["separation"]
     tr = tracks(tlog_dir)
@@ -100,6 +103,8 @@ def main():
     else:
         d, pair, t = closest
         print(f"tlogs: closest approach {d:.1f} m, systems {pair[0]} and {pair[1]} at {t:.1f} s")
+        if require_min and d < report["min_m"]:
+            fails.append(f"closest approach {d:.2f} m under the minimum {report['min_m']} m")
         r = report["closest"]
         if r is None:
             fails.append("report has no closest approach")
