@@ -7,7 +7,9 @@
 //!   with the defaults: 120, 135, 150 m). The leader of coalition `k` climbs,
 //!   transits and loiters in band `k mod BL`. Leaders start from one launch
 //!   site and fly to different centres, so their climbs and transits cross;
-//!   with one band each (`k < BL`) they never share a level. Their loiters
+//!   with one band each (`k < BL`) no two of them level off, transit or
+//!   loiter at one height (they climb together through the lower bands, and
+//!   the first to level off leaves a separation below the next). Their loiters
 //!   are apart anyway: the placement keeps the centres apart (two zones do
 //!   not overlap), so no two leader circles meet, and leaders `k` and
 //!   `k + BL` that share a band do so over zones that do not overlap. The

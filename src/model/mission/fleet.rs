@@ -70,7 +70,9 @@ pub struct FleetSection {
     /// Followers' orbit speed, m/s (constant, clockwise).
     #[serde(default = "default_orbit_speed")]
     pub orbit_speed_mps: f64,
-    /// Leaders' loiter altitude above home, metres.
+    /// The leaders' lowest altitude band above home, metres: the leader of
+    /// coalition k flies `(k mod BL) * separation_m` above it
+    /// (`crate::drone::layers`).
     #[serde(default = "default_leader_alt")]
     pub leader_alt_m: f64,
     /// Simulated time per wall time for `firewatch run` (like SITL's --speedup).
