@@ -282,6 +282,11 @@ impl Drone {
                 }
                 return;
             }
+            // A follower whose autopilot is silent offers nobody a vehicle
+            // it may no longer have (its vehicle may be down).
+            Machinery::Follower(_) if self.phase == Phase::Failed && self.station.is_none() => {
+                return;
+            }
             Machinery::Follower(m) => {
                 if let (Message::Assign(a), Role::Follower(j)) = (msg, self.role) {
                     if a.follower as usize == j {
@@ -392,6 +397,7 @@ impl Drone {
                 leader = co.id,
                 follower = j,
                 sector = s,
+                t = now.secs(),
                 "member lost; recruiting a replacement"
             );
         }
@@ -402,6 +408,7 @@ impl Drone {
                         leader = co.id,
                         follower = j,
                         sector = r.sector,
+                        t = now.secs(),
                         "replacement joined"
                     );
                     roster.members.insert(
@@ -433,8 +440,13 @@ impl Drone {
         }
         if self.round.is_none() && !roster.open.is_empty() {
             let s = roster.open.remove(0);
+            // A replacement holds the sector for what is left of the
+            // mission, not for all of it.
+            let mut co = co.clone();
+            let left = (co.requirement.mission_time_s - now.secs()).max(0.0);
+            co.requirement.mission_time_s = left;
             self.round = Some(replace::Round::new(
-                co,
+                &co,
                 s,
                 self.orbit_radius_m,
                 self.timing,

@@ -2,7 +2,9 @@
 //! carries, decoded with the swarm dialect: negotiation frames sent by
 //! followers, and frames a leader addressed to a leader (the design says
 //! there are none; the report shows the count). Rosters keep its numbering
-//! current, so that a successor's frames count as its coalition leader's.
+//! current, so that a successor's frames count as its coalition leader's;
+//! a frame to a drone that took the lead less than [`IN_FLIGHT_S`] before
+//! was sent before its sender could have heard of it, and is not counted.
 //! The identity each follower first announced (where its vehicle said it
 //! was, the flight time its battery had) gives the instance the report's
 //! optimum is solved on ([`SwarmObserver::as_reported`]).
@@ -17,6 +19,11 @@ use crate::link::swarm::SwarmIds;
 use crate::link::Deframer;
 use crate::model::Vec2;
 
+/// Seconds after a drone's first roster during which frames addressed to
+/// it as a follower count as in flight: the medium's longest latency plus
+/// its transmit queue (`network.tx_queue_s`, 1 s) and a margin.
+pub const IN_FLIGHT_S: f64 = 1.5;
+
 /// Counters of the swarm traffic.
 pub struct SwarmObserver {
     ids: SwarmIds,
@@ -28,6 +35,10 @@ pub struct SwarmObserver {
     pub leader_to_leader: u64,
     /// The first identity each follower announced, by follower index.
     identities: BTreeMap<u16, Response>,
+    /// When each system id was first heard lead a coalition.
+    took_lead: BTreeMap<u8, f64>,
+    /// Frames from a leader to a drone that had just taken the lead.
+    pub in_flight_to_new_leader: u64,
 }
 
 impl SwarmObserver {
@@ -39,7 +50,19 @@ impl SwarmObserver {
             leader_frames: 0,
             leader_to_leader: 0,
             identities: BTreeMap::new(),
+            took_lead: BTreeMap::new(),
+            in_flight_to_new_leader: 0,
         }
+    }
+
+    /// `to` leads a coalition since less than [`IN_FLIGHT_S`] before `now`.
+    fn just_took_lead(&self, to: &Addr, now: f64) -> bool {
+        let Ok(s) = self.ids.system_id(*to) else {
+            return false;
+        };
+        self.took_lead
+            .get(&s)
+            .is_some_and(|&t| now - t < IN_FLIGHT_S)
     }
 
     /// How many followers announced their identity.
@@ -70,9 +93,9 @@ impl SwarmObserver {
         out
     }
 
-    /// One datagram off the medium; the FW_STATUS reports in it, by
-    /// source system.
-    pub fn observe(&mut self, datagram: &[u8]) -> Vec<(u8, FW_STATUS_DATA)> {
+    /// One datagram off the medium at `now` (simulated seconds); the
+    /// FW_STATUS reports in it, by source system.
+    pub fn observe(&mut self, datagram: &[u8], now: f64) -> Vec<(u8, FW_STATUS_DATA)> {
         let mut statuses = Vec::new();
         let mut d = Deframer::<SwarmMessage>::new();
         d.push(datagram);
@@ -82,8 +105,12 @@ impl SwarmObserver {
                 continue;
             }
             if let SwarmMessage::FW_ROSTER(w) = &msg {
-                self.ids
-                    .succeed(w.coalition as u16, h.system_id as u8, w.epoch);
+                if self
+                    .ids
+                    .succeed(w.coalition as u16, h.system_id as u8, w.epoch)
+                {
+                    self.took_lead.entry(h.system_id as u8).or_insert(now);
+                }
                 continue;
             }
             let Ok(Some(r)) = self.ids.decode(h.system_id as u8, &msg) else {
@@ -95,6 +122,10 @@ impl SwarmObserver {
                 }
             }
             match (r.from, r.to) {
+                (Addr::Leader(_), Addr::Leader(_)) if self.just_took_lead(&r.to, now) => {
+                    self.in_flight_to_new_leader += 1;
+                    self.leader_frames += 1;
+                }
                 (Addr::Leader(_), Addr::Leader(_)) => {
                     tracing::warn!(from = ?r.from, to = ?r.to, system = h.system_id, msg = ?r.msg, "a leader's frame to a leader");
                     self.leader_to_leader += 1;

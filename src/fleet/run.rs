@@ -258,7 +258,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
                 }
             }
             Some(frame) = obs_rx.recv() => {
-                let statuses = observer.observe(&frame);
+                let statuses = observer.observe(&frame, clock.now());
                 // Companion processes are heard on the medium only.
                 if opts.processes.is_some() && !statuses.is_empty() {
                     for (sysid, w) in statuses {

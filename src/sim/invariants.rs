@@ -145,10 +145,23 @@ impl Checks {
     }
 }
 
+/// Seconds within which a place whose holder was lost is held again when
+/// an eligible spare is alive: the leader's 10 s of silence, a recruitment
+/// round, the spare's takeoff and its transit across the field.
+pub const REPLACE_BOUND_S: f64 = 300.0;
+
 /// The most places the followers `live` can fill (a maximum matching on
 /// eligibility, Kuhn's augmenting paths).
 pub fn fillable(inst: &Instance, live: &[usize]) -> usize {
-    let places = inst.places();
+    fillable_of(inst, live, &inst.places())
+}
+
+/// The most of `places` the followers `live` can fill.
+pub fn fillable_of(
+    inst: &Instance,
+    live: &[usize],
+    places: &[crate::coalition::instance::Place],
+) -> usize {
     let mut owner: Vec<Option<usize>> = vec![None; places.len()];
     fn augment(
         inst: &Instance,
@@ -172,7 +185,7 @@ pub fn fillable(inst: &Instance, live: &[usize]) -> usize {
     let mut n = 0;
     for &j in live {
         let mut seen = vec![false; places.len()];
-        if augment(inst, &places, j, &mut seen, &mut owner) {
+        if augment(inst, places, j, &mut seen, &mut owner) {
             n += 1;
         }
     }

@@ -221,22 +221,41 @@ pub fn simulate(
             .filter(|f| f.disables())
             .map(|f| f.instance)
             .collect();
-        let live: Vec<usize> = (0..n).filter(|j| !disabled.contains(&(c + j))).collect();
-        // What the followers' own vehicles said they can do.
-        let can = invariants::fillable(&reported, &live);
-        if flown.len() < can {
-            let empty: Vec<(usize, usize)> = inst
-                .places()
+        // Places empty for longer than the bound at the end, and the
+        // spares (live followers that never held a sector) that could
+        // have held them, as their vehicles reported them: the leaders
+        // recruit spares for a lost member's sector; they do not move
+        // members from one sector to another.
+        let spares: Vec<usize> = (0..n)
+            .filter(|j| !disabled.contains(&(c + j)) && !w.committed.contains(j))
+            .collect();
+        let stale: Vec<crate::coalition::instance::Place> = inst
+            .places()
+            .into_iter()
+            .filter(|p| {
+                w.empty_since
+                    .get(&(p.coalition, p.sector))
+                    .is_some_and(|&t| now - t >= invariants::REPLACE_BOUND_S)
+            })
+            .collect();
+        let can = invariants::fillable_of(&reported, &spares, &stale);
+        if can > 0 {
+            let empty: Vec<(usize, usize, f64)> = stale
                 .iter()
-                .map(|p| (p.coalition, p.sector))
-                .filter(|p| !flown.iter().any(|a| (a.coalition, a.sector) == *p))
+                .map(|p| {
+                    (
+                        p.coalition,
+                        p.sector,
+                        w.empty_since[&(p.coalition, p.sector)],
+                    )
+                })
                 .collect();
             w.checks.push_end(
                 "fillable-places-covered",
                 format!(
-                    "{} of {places} places covered at the end, {can} fillable by the {} live followers; empty (coalition, sector): {empty:?}",
-                    flown.len(),
-                    live.len()
+                    "{can} of the places empty for over {} s could be held by the {} spares; empty (coalition, sector, since s): {empty:?}",
+                    invariants::REPLACE_BOUND_S,
+                    spares.len()
                 ),
                 now,
             );

@@ -124,6 +124,10 @@ pub struct World {
     enough_since: Option<f64>,
     /// Identities the observer had heard when `target` was computed.
     target_heard: usize,
+    /// Followers that ever reported holding a sector (no longer spares).
+    pub(super) committed: std::collections::BTreeSet<usize>,
+    /// Places empty at the last tick, and since when.
+    pub(super) empty_since: std::collections::BTreeMap<(usize, usize), f64>,
 }
 
 /// The scenario of run seed `seed`: the mission's seed plus it, as
@@ -228,6 +232,8 @@ impl World {
             target,
             enough_since: None,
             target_heard: 0,
+            committed: Default::default(),
+            empty_since: Default::default(),
             now: 0.0,
             tracker: Tracker::new(&inst),
             separation: Separation::new(mission.fleet.separation_m),
@@ -305,6 +311,20 @@ impl World {
             self.tracker.tick(now);
             if self.observer.identities_heard() != self.target_heard {
                 self.retarget();
+            }
+            let held: Vec<(usize, usize)> = self
+                .tracker
+                .flown()
+                .iter()
+                .map(|a| (a.coalition, a.sector))
+                .collect();
+            for p in self.inst.places() {
+                let key = (p.coalition, p.sector);
+                if held.contains(&key) {
+                    self.empty_since.remove(&key);
+                } else {
+                    self.empty_since.entry(key).or_insert(now);
+                }
             }
             let inst = self.inst.clone();
             self.checks.tick(&inst, &self.tracker, now);
@@ -492,7 +512,7 @@ impl World {
                 }
                 Outgoing::Swarm(bytes) => {
                     let before = self.observer.leader_to_leader;
-                    self.observer.observe(&bytes);
+                    self.observer.observe(&bytes, now);
                     if self.observer.leader_to_leader > before {
                         self.checks.leader_to_leader(d.sysid, now);
                     }
@@ -515,6 +535,9 @@ impl World {
             }
         }
         while let Some(s) = c.poll_status() {
+            if let (Role::Follower(j), Some(_)) = (s.role, s.sector) {
+                self.committed.insert(j);
+            }
             self.tracker.observe(&self.inst, now, d.sysid, s);
         }
         d.wake = c.poll_timeout().unwrap_or(f64::INFINITY);

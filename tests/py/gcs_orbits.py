@@ -16,7 +16,10 @@ listener's data alone (the report only for the comparison):
   ((c * S + s) mod B) * fleet.separation_m, the rule of
   src/drone/layers.rs), and no two followers of a coalition orbit in one
   band;
-- every leader flies, over the last WINDOW_S seconds of its loiter, about
+- every leader flies at least one full clockwise lap of its loiter (the
+  bearing from its coalition centre, unwrapped over the whole LOITERING
+  phase, sweeps at least +360 degrees), and, over the last WINDOW_S
+  seconds of its loiter, about
   its coalition centre (FW_STATUS sector_lat/lon of a leader) at a mean
   distance within 20 % of the radius its autopilot flies for the mission's
   loiter radius (report.json's leader_flown_radius_m: ArduPlane scales it
@@ -93,6 +96,20 @@ def window(track, phase):
     return [p for p in pts if p[0] >= end - WINDOW_S], end - pts[0][0]
 
 
+def sweep(lat0, lon0, pts):
+    """The bearings of `pts` round (lat0, lon0), unwrapped (clockwise from
+    north, radians): the total sweep in degrees (positive clockwise) and
+    the share of steps that did not turn clockwise."""
+    xy = [local(lat0, lon0, p[1], p[2]) for p in pts]
+    unwrapped = [math.atan2(*xy[0])]
+    for x, y in xy[1:]:
+        d = (math.atan2(x, y) - unwrapped[-1] + math.pi) % (2 * math.pi) - math.pi
+        unwrapped.append(unwrapped[-1] + d)
+    steps = [b - a for a, b in zip(unwrapped, unwrapped[1:])]
+    back = sum(1 for d in steps if d <= 0) / max(1, len(steps))
+    return math.degrees(unwrapped[-1] - unwrapped[0]), back
+
+
 def report_view(report):
     view = {}
     for d in report["drones"]:
@@ -143,16 +160,8 @@ def main():
             failures.append(f"{tag}: orbiting seen for {span:.1f} s, {len(pts)} points")
             continue
         lat0, lon0, r0 = st["sector_lat"], st["sector_lon"], st["orbit_radius"]
-        xy = [local(lat0, lon0, p[1], p[2]) for p in pts]
-        dist = [math.hypot(x, y) for x, y in xy]
-        bearings = [math.atan2(x, y) for x, y in xy]  # clockwise from north
-        unwrapped = [bearings[0]]
-        for b in bearings[1:]:
-            d = (b - unwrapped[-1] + math.pi) % (2 * math.pi) - math.pi
-            unwrapped.append(unwrapped[-1] + d)
-        steps = [b - a for a, b in zip(unwrapped, unwrapped[1:])]
-        back = sum(1 for d in steps if d <= 0) / len(steps)
-        sweep = math.degrees(unwrapped[-1] - unwrapped[0])
+        dist = [math.hypot(*local(lat0, lon0, p[1], p[2])) for p in pts]
+        swept, back = sweep(lat0, lon0, pts)
         dt = pts[-1][0] - pts[0][0]
         speeds = [p[4] for p in pts]
         v = statistics.fmean(speeds)
@@ -161,11 +170,11 @@ def main():
         alt = statistics.fmean(p[3] for p in pts)
         want_alt = band_alt(fleet, sectors, st["coalition"], st["sector"])
         bands_seen.setdefault(st["coalition"], []).append(round(alt))
-        direction = "clockwise" if sweep > 0 else "counter-clockwise"
+        direction = "clockwise" if swept > 0 else "counter-clockwise"
         print(
             f"{tag}: radius {r:.1f} m (orbit {r0:.0f} m, {100 * (r / r0 - 1):+.1f} %, "
-            f"min {min(dist):.1f} max {max(dist):.1f}), {direction} {sweep:+.0f} deg "
-            f"in {dt:.1f} s ({sweep / dt:+.1f} deg/s, {100 * back:.0f} % back-steps), "
+            f"min {min(dist):.1f} max {max(dist):.1f}), {direction} {swept:+.0f} deg "
+            f"in {dt:.1f} s ({swept / dt:+.1f} deg/s, {100 * back:.0f} % back-steps), "
             f"speed {v:.2f} m/s (rsd {100 * rsd:.1f} %), alt {alt:.1f} m (band {want_alt:.0f} m), "
             f"{len(pts)} points of {span:.1f} s orbiting"
         )
@@ -173,8 +182,8 @@ def main():
             failures.append(f"{tag}: orbits at {alt:.1f} m, its band is {want_alt:.0f} m")
         if not (r0 > 0 and abs(r / r0 - 1) <= RADIUS_TOL):
             failures.append(f"{tag}: mean radius {r:.1f} m against orbit {r0} m")
-        if not (sweep > 0 and back <= BACKSTEP_MAX):
-            failures.append(f"{tag}: not clockwise: sweep {sweep:+.0f} deg, {100 * back:.0f} % back-steps")
+        if not (swept > 0 and back <= BACKSTEP_MAX):
+            failures.append(f"{tag}: not clockwise: sweep {swept:+.0f} deg, {100 * back:.0f} % back-steps")
         if not rsd < SPEED_RSD_MAX:
             failures.append(f"{tag}: ground speed rsd {100 * rsd:.1f} %")
     if orbiting == 0:
@@ -198,13 +207,20 @@ def main():
         mean = statistics.fmean(dist)
         alt = statistics.fmean(p[3] for p in pts)
         want_alt = leader_band_alt(fleet, st["coalition"])
+        # Its whole loiter, not the last window only: a full lap clockwise.
+        loiter = [p for p in systems[sysid]["track"] if p[5] == "LOITERING"]
+        laps, _ = sweep(lat0, lon0, loiter)
+        laps /= 360.0
         leader_alts.append(round(alt))
         print(
             f"{tag}: {mean:.0f} m mean, {max(dist):.0f} m max from its coalition centre "
             f"(loiter radius {asked_r:.0f} m asked, {loiter_r:.1f} m flown, {100 * (mean / loiter_r - 1):+.1f} %) "
             f"over {pts[-1][0] - pts[0][0]:.1f} s of {span:.1f} s loitering, "
-            f"{statistics.fmean(p[4] for p in pts):.1f} m/s, alt {alt:.1f} m (band {want_alt:.0f} m)"
+            f"{statistics.fmean(p[4] for p in pts):.1f} m/s, alt {alt:.1f} m (band {want_alt:.0f} m), "
+            f"{laps:+.2f} laps clockwise"
         )
+        if laps < 1.0:
+            failures.append(f"{tag}: {laps:+.2f} clockwise laps loitering, not one")
         if abs(alt - want_alt) > LEADER_ALT_TOL_M:
             failures.append(f"{tag}: loiters at {alt:.1f} m, its band is {want_alt:.0f} m")
         if abs(mean / loiter_r - 1) > RADIUS_TOL:
