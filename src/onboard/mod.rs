@@ -19,6 +19,7 @@
 //! timestamps follow simulated time). The signer keeps them strictly
 //! increasing whatever the base does (src/link/signing.rs).
 
+pub mod fuzz;
 pub mod swarm;
 
 use std::collections::VecDeque;
@@ -33,7 +34,7 @@ use crate::coalition::protocol::{Addr, Time, Timing};
 use crate::drone::{Drone, Flight, Role, Status};
 use crate::link::signing::{Key, Timestamp};
 use crate::link::swarm::{AddrError, SwarmIds, COMPANION_COMPONENT};
-use swarm::{SwarmCounters, SwarmEndpoint, SwarmIn};
+use swarm::{FleetShape, SwarmCounters, SwarmEndpoint, SwarmIn};
 
 /// How often a companion reports its status, simulated seconds.
 pub const STATUS_EVERY_S: f64 = 1.0;
@@ -120,7 +121,8 @@ impl Companion {
             instance: cfg.instance.clone(),
             adapter,
             drone,
-            swarm: SwarmEndpoint::new(cfg.key.clone(), cfg.ids.clone(), sysid),
+            swarm: SwarmEndpoint::new(cfg.key.clone(), cfg.ids.clone(), sysid)
+                .with_shape(FleetShape::of(&cfg.instance)),
             stamp_base: 0,
             next_status: now,
             seq: 0,

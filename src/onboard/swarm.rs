@@ -9,6 +9,13 @@
 //! of a newer epoch makes its sender the leader of its coalition
 //! ([`SwarmIds::succeed`]).
 //!
+//! The decoder refuses numbers no drone sends (src/link/swarm.rs); with
+//! the fleet's [`FleetShape`] ([`SwarmEndpoint::with_shape`]) the endpoint
+//! also refuses indices no drone of this fleet sends: a sender, follower or
+//! leader past the fleet, a sector past its coalition's, a roster member
+//! that is not a follower. Every frame the verifier accepts is counted once
+//! ([`SwarmCounters::accepted_accounted`]).
+//!
 //! Time is a parameter: the signing [`Timestamp`] of each call, which the
 //! caller keeps from its own clock (the system time in the tokio driver, a
 //! fixed base plus simulated time in a simulation). The [`Signer`] keeps the
@@ -19,12 +26,13 @@ use std::collections::VecDeque;
 use mavlink::MavHeader;
 
 use crate::coalition::instance::Instance;
-use crate::coalition::protocol::{Addr, Transmit};
+use crate::coalition::protocol::{Addr, Message, Transmit, ALL_LEADERS};
 use crate::drone::succession::RosterMsg;
 use crate::drone::{Phase, Status};
 use crate::link::dialect::SwarmMessage;
+use crate::link::dialect::FW_ROSTER_DATA;
 use crate::link::signing::{Key, Signer, Timestamp, Verifier, VerifyStats};
-use crate::link::swarm::{Received, SwarmIds, COMPANION_COMPONENT};
+use crate::link::swarm::{DecodeError, Received, SwarmIds, COMPANION_COMPONENT};
 use crate::link::{roster, status};
 use crate::link::{DeframeStats, Deframer};
 
@@ -59,12 +67,25 @@ pub struct SwarmCounters {
     pub sent: u64,
     /// Negotiation messages handed to the drone.
     pub received: u64,
+    /// FW_STATUS frames handed to the drone.
+    pub statuses: u64,
+    /// FW_ROSTER frames handed to the drone (news to this endpoint).
+    pub rosters: u64,
+    /// Signed frames that carry nothing for the drone: a roster of an older
+    /// epoch (or of the same epoch from a higher system id), a frame for a
+    /// failed leader's system, a status from it.
+    pub stale: u64,
     /// What the deframer dropped.
     pub deframe: DeframeStats,
     /// What the verifier dropped.
     pub verify: VerifyStats,
-    /// Signed frames whose content did not decode into a message.
+    /// Signed frames whose content did not decode into a message (a flag
+    /// neither 0 nor 1, a sender that is not who the message says).
     pub undecodable: u64,
+    /// Signed frames with a number no drone sends ([`DecodeError::OutOfRange`]:
+    /// NaN, infinite, a speed of 0) or, with a [`FleetShape`], an index past
+    /// the fleet's ([`FleetShape::check`]).
+    pub out_of_range: u64,
     /// Signed frames from this drone's own system id: an echo, or its own
     /// frames replayed (its verifier keeps no stream of its own frames, so
     /// they would pass as new).
@@ -74,8 +95,177 @@ pub struct SwarmCounters {
 impl SwarmCounters {
     /// Frames dropped for any reason.
     pub fn rejected(&self) -> u64 {
-        self.deframe.total_bad() + self.verify.dropped() + self.undecodable + self.own
+        self.deframe.total_bad()
+            + self.verify.dropped()
+            + self.undecodable
+            + self.out_of_range
+            + self.own
     }
+
+    /// Frames the verifier accepted, each counted by what became of it:
+    /// handed to the drone, stale, own, undecodable or out of range. Equal
+    /// to `verify.accepted` always.
+    pub fn accepted_accounted(&self) -> u64 {
+        self.received
+            + self.statuses
+            + self.rosters
+            + self.stale
+            + self.own
+            + self.undecodable
+            + self.out_of_range
+    }
+}
+
+/// The fleet's size as every drone knows it from the mission: what the
+/// indices a peer sends must stay within.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FleetShape {
+    /// Followers in the fleet (follower indices `0..followers`).
+    pub followers: u16,
+    /// Sectors of each coalition, by coalition index.
+    pub sectors: Vec<usize>,
+}
+
+/// An index from a peer outside the fleet.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("{message}.{field} is {value}, past the fleet's {limit}")]
+pub struct OutOfFleet {
+    /// Message name.
+    pub message: &'static str,
+    /// Field name.
+    pub field: &'static str,
+    /// The value received.
+    pub value: u32,
+    /// The first value past the fleet's (its count).
+    pub limit: u32,
+}
+
+impl FleetShape {
+    /// The shape of the fleet flying `inst`.
+    pub fn of(inst: &Instance) -> FleetShape {
+        FleetShape {
+            followers: inst.scenario.followers.len().min(u16::MAX as usize) as u16,
+            sectors: inst.coalitions.iter().map(|c| c.sectors.len()).collect(),
+        }
+    }
+
+    /// Leaders (coalitions) in the fleet.
+    pub fn leaders(&self) -> usize {
+        self.sectors.len()
+    }
+
+    fn within(
+        message: &'static str,
+        field: &'static str,
+        value: usize,
+        limit: usize,
+    ) -> Result<(), OutOfFleet> {
+        if value < limit {
+            Ok(())
+        } else {
+            Err(OutOfFleet {
+                message,
+                field,
+                value: value.min(u32::MAX as usize) as u32,
+                limit: limit.min(u32::MAX as usize) as u32,
+            })
+        }
+    }
+
+    fn node(&self, message: &'static str, addr: Addr) -> Result<(), OutOfFleet> {
+        match addr {
+            Addr::Leader(k) => Self::within(message, "leader", k as usize, self.leaders()),
+            Addr::Follower(j) => {
+                Self::within(message, "follower", j as usize, self.followers as usize)
+            }
+            Addr::Followers | Addr::Leaders => Ok(()),
+        }
+    }
+
+    fn sector(&self, message: &'static str, leader: u16, sector: u8) -> Result<(), OutOfFleet> {
+        let n = self.sectors.get(leader as usize).copied().unwrap_or(0);
+        Self::within(message, "sector", sector as usize, n)
+    }
+
+    /// A negotiation message from a peer names only nodes and sectors of
+    /// this fleet: its sender, the leader or follower it is about, the
+    /// sector of that leader's coalition (a proposal: from 1 to the
+    /// coalition's sectors, a replacement round proposing fewer).
+    pub fn check(&self, r: &Received) -> Result<(), OutOfFleet> {
+        let name = message_name(&r.msg);
+        self.node(name, r.from)?;
+        let leader = |k: u16| self.node(name, Addr::Leader(k));
+        let follower = |j: u16| self.node(name, Addr::Follower(j));
+        match r.msg {
+            Message::Proposal(p) => {
+                let n = self.sectors.get(p.leader as usize).copied().unwrap_or(0);
+                if p.sectors == 0 {
+                    return Err(OutOfFleet {
+                        message: name,
+                        field: "sectors",
+                        value: 0,
+                        limit: n as u32 + 1,
+                    });
+                }
+                Self::within(name, "sectors", p.sectors as usize, n + 1)
+            }
+            Message::Response(m) if m.leader == ALL_LEADERS => Ok(()),
+            Message::Response(m) => leader(m.leader),
+            Message::Answer(m) => leader(m.leader),
+            Message::Outbid(m) => leader(m.leader).and(self.sector(name, m.leader, m.sector)),
+            Message::AssignAck(m) => leader(m.leader).and(self.sector(name, m.leader, m.sector)),
+            Message::Bid(m) => follower(m.follower).and(self.sector(name, m.leader, m.sector)),
+            Message::Assign(m) => follower(m.follower).and(self.sector(name, m.leader, m.sector)),
+            Message::OutbidAck(m) => follower(m.follower),
+        }
+    }
+
+    /// A roster names its coalition's sectors and followers of this fleet
+    /// (by system id, in the numbering of `ids`), at most
+    /// [`roster::ROSTER_CAPACITY`] of them.
+    pub fn check_roster(&self, w: &FW_ROSTER_DATA, ids: &SwarmIds) -> Result<(), OutOfFleet> {
+        let n = "FW_ROSTER";
+        let k = w.coalition as usize;
+        Self::within(n, "coalition", k, self.leaders())?;
+        Self::within(n, "count", w.count as usize, roster::ROSTER_CAPACITY + 1)?;
+        let first = ids.leaders as usize + 1;
+        for i in 0..w.count as usize {
+            let s = w.members[i] as usize;
+            if s < first {
+                return Err(OutOfFleet {
+                    message: n,
+                    field: "members",
+                    value: s as u32,
+                    limit: first as u32,
+                });
+            }
+            Self::within(n, "members", s, first + self.followers as usize)?;
+            Self::within(n, "sectors", w.sectors[i] as usize, self.sectors[k])?;
+        }
+        Ok(())
+    }
+}
+
+fn message_name(m: &Message) -> &'static str {
+    match m {
+        Message::Proposal(_) => "FW_PROPOSAL",
+        Message::Response(_) => "FW_RESPONSE",
+        Message::Bid(_) => "FW_BID",
+        Message::Answer(_) => "FW_ANSWER",
+        Message::Outbid(_) => "FW_OUTBID",
+        Message::OutbidAck(_) => "FW_OUTBID_ACK",
+        Message::Assign(_) => "FW_ASSIGN",
+        Message::AssignAck(_) => "FW_ASSIGN_ACK",
+    }
+}
+
+/// Why a verified frame is not handed to the drone.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+enum Refused {
+    #[error(transparent)]
+    Decode(#[from] DecodeError),
+    #[error(transparent)]
+    Shape(#[from] OutOfFleet),
 }
 
 /// The swarm endpoint of system `sysid`, sans IO.
@@ -89,6 +279,7 @@ pub struct SwarmEndpoint {
     deframer: Deframer<SwarmMessage>,
     counters: SwarmCounters,
     out: VecDeque<Vec<u8>>,
+    shape: Option<FleetShape>,
 }
 
 impl SwarmEndpoint {
@@ -106,7 +297,15 @@ impl SwarmEndpoint {
             deframer: Deframer::new(),
             counters: SwarmCounters::default(),
             out: VecDeque::new(),
+            shape: None,
         }
+    }
+
+    /// The endpoint refuses (and counts as out of range) what names a node
+    /// or sector outside `shape`.
+    pub fn with_shape(mut self, shape: FleetShape) -> SwarmEndpoint {
+        self.shape = Some(shape);
+        self
     }
 
     /// The fleet's numbering as this endpoint knows it (successions
@@ -166,50 +365,91 @@ impl SwarmEndpoint {
         let mut got = Vec::new();
         let ids = &mut self.ids;
         let counters = &mut self.counters;
+        let shape = self.shape.as_ref();
         let own = self.sysid;
         // `feed` ends the datagram with the deframer's `finish()`.
         self.verifier
             .feed(&mut self.deframer, datagram, ts, |(h, _, msg), _sig| {
-                if h.system_id as u8 == own {
+                let source = h.system_id as u8;
+                if source == own {
                     counters.own += 1;
                     return;
                 }
-                match ids.decode(h.system_id as u8, &msg) {
-                    Ok(Some(r)) => {
-                        counters.received += 1;
-                        got.push(SwarmIn::Negotiation(r));
+                match Self::admit(ids, shape, source, &msg) {
+                    Ok(Some(item)) => {
+                        match item {
+                            SwarmIn::Negotiation(_) => counters.received += 1,
+                            SwarmIn::Status { .. } => counters.statuses += 1,
+                            SwarmIn::Roster { .. } => counters.rosters += 1,
+                        }
+                        got.push(item);
                     }
-                    Ok(None) => match &msg {
-                        SwarmMessage::FW_STATUS(st) => {
-                            // A failed leader's system speaks for nobody.
-                            if let (Some(phase), Some(from)) =
-                                (status::phase_from(st.phase), ids.addr(h.system_id as u8))
-                            {
-                                got.push(SwarmIn::Status {
-                                    from,
-                                    phase,
-                                    battery_s: (st.battery_remaining != u16::MAX)
-                                        .then_some(st.battery_remaining as f64),
-                                });
-                            }
-                        }
-                        SwarmMessage::FW_ROSTER(w)
-                            if ids.succeed(w.coalition as u16, h.system_id as u8, w.epoch) =>
-                        {
-                            got.push(SwarmIn::Roster {
-                                from: Addr::Leader(w.coalition as u16),
-                                roster: roster::from_wire(w, ids),
-                            });
-                        }
-                        _ => {}
-                    },
-                    Err(e) => {
+                    Ok(None) => counters.stale += 1,
+                    Err(Refused::Decode(e @ DecodeError::OutOfRange { .. })) => {
+                        counters.out_of_range += 1;
+                        tracing::debug!(error = %e, "swarm frame refused");
+                    }
+                    Err(Refused::Decode(e)) => {
                         counters.undecodable += 1;
                         tracing::debug!(error = %e, "swarm frame dropped");
+                    }
+                    Err(Refused::Shape(e)) => {
+                        counters.out_of_range += 1;
+                        tracing::debug!(error = %e, "swarm frame refused");
                     }
                 }
             });
         got
+    }
+
+    /// What a verified frame from system `source` carries for the drone:
+    /// `None` when it is stale or for nobody.
+    fn admit(
+        ids: &mut SwarmIds,
+        shape: Option<&FleetShape>,
+        source: u8,
+        msg: &SwarmMessage,
+    ) -> Result<Option<SwarmIn>, Refused> {
+        if source == 0 {
+            return Err(DecodeError::NoSource.into());
+        }
+        if let Some(r) = ids.decode(source, msg)? {
+            if let Some(shape) = shape {
+                shape.check(&r)?;
+            }
+            return Ok(Some(SwarmIn::Negotiation(r)));
+        }
+        Ok(match msg {
+            SwarmMessage::FW_STATUS(st) => {
+                // A failed leader's system speaks for nobody.
+                let (Some(phase), Some(from)) = (status::phase_from(st.phase), ids.addr(source))
+                else {
+                    return Ok(None);
+                };
+                if let Some(shape) = shape {
+                    shape.node("FW_STATUS", from)?;
+                }
+                Some(SwarmIn::Status {
+                    from,
+                    phase,
+                    battery_s: (st.battery_remaining != u16::MAX)
+                        .then_some(st.battery_remaining as f64),
+                })
+            }
+            SwarmMessage::FW_ROSTER(w) => {
+                // Checked before the numbering learns from it.
+                if let Some(shape) = shape {
+                    shape.check_roster(w, ids)?;
+                }
+                ids.succeed(w.coalition as u16, source, w.epoch)
+                    .then(|| SwarmIn::Roster {
+                        from: Addr::Leader(w.coalition as u16),
+                        roster: roster::from_wire(w, ids),
+                    })
+            }
+            // A negotiation message for a failed leader's system.
+            _ => None,
+        })
     }
 
     /// Counters so far.
