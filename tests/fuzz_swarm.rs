@@ -438,6 +438,12 @@ fn what_no_drone_of_the_fleet_sends_is_refused_and_counted_not_acted_on() {
             ),
         ),
     ];
+    // Leader 1 (system 2) sends coalition 0's roster: not its own.
+    let other = raw(2, &SwarmMessage::FW_ROSTER(roster([3, 4], [0, 1], 2)), 3.8);
+    let r = feed_swarm(&[other]);
+    for (i, k) in r.nodes.iter().enumerate() {
+        assert_eq!((k.undecodable, r.handed[i]), (1, 0), "{k:?}");
+    }
     // Each is refused by a leader's and a follower's companion alike, none
     // handed to a drone.
     for (name, d) in &refused {

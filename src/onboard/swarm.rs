@@ -441,6 +441,17 @@ impl SwarmEndpoint {
                 if let Some(shape) = shape {
                     shape.check_roster(w, ids)?;
                 }
+                // A leader sends its own coalition's roster, a successor (a
+                // follower) the one it took over; never another leader's.
+                let s = source as u16;
+                if s <= ids.leaders && s != w.coalition as u16 + 1 {
+                    return Err(DecodeError::WrongSender {
+                        message: "FW_ROSTER",
+                        source_system: source,
+                        claimed: Addr::Leader(w.coalition as u16),
+                    }
+                    .into());
+                }
                 ids.succeed(w.coalition as u16, source, w.epoch)
                     .then(|| SwarmIn::Roster {
                         from: Addr::Leader(w.coalition as u16),
