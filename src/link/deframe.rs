@@ -456,16 +456,10 @@ fn judge<M: Message>(f: &[u8]) -> Verdict {
 }
 
 /// CRC-16/MCRF4XX (the X.25 accumulation of the MAVLink spec) of `data`
-/// followed by `extra`.
+/// followed by `extra`: the crate's [`mavlink::calculate_crc`], by the name
+/// the deframer and the harnesses use.
 pub fn crc16(data: &[u8], extra: u8) -> u16 {
-    let mut crc = 0xFFFFu16;
-    for &b in data.iter().chain(std::iter::once(&extra)) {
-        let t = b ^ (crc as u8);
-        let t = t ^ (t << 4);
-        let t = t as u16;
-        crc = (crc >> 8) ^ (t << 8) ^ (t << 3) ^ (t >> 4);
-    }
-    crc
+    mavlink::calculate_crc(data, extra)
 }
 
 #[cfg(test)]
@@ -584,11 +578,11 @@ mod tests {
     }
 
     #[test]
-    fn crc_matches_the_crate() {
-        let data = [1u8, 2, 3, 0xFD, 0xFE, 0, 255];
-        for extra in [0u8, 50, 152, 255] {
-            assert_eq!(crc16(&data, extra), mavlink::calculate_crc(&data, extra));
-        }
+    fn crc_is_mcrf4xx_with_the_extra_byte_last() {
+        // The CRC-16/MCRF4XX check value: "123456789" gives 0x6F91.
+        assert_eq!(crc16(b"12345678", b'9'), 0x6F91);
+        // A HEARTBEAT's CRC_EXTRA is 50.
+        assert_eq!(crc16(&[], 50), 0x1D16);
     }
 
     #[test]
