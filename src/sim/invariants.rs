@@ -145,37 +145,41 @@ impl Checks {
     }
 }
 
-/// Seconds within which a place whose holder was lost is held again when
-/// an eligible spare is alive: the leader's 10 s of silence, a recruitment
-/// round, the spare's takeoff and its transit across the field.
-pub const REPLACE_BOUND_S: f64 = 300.0;
+/// Seconds within which a place whose holder was lost is held again by an
+/// eligible spare, besides the spare's transit to it at its cruise speed:
+/// the leader's 10 s of silence, a recruitment round (a few seconds, more
+/// on a lossy channel), the spare's arming and climb.
+pub const REPLACE_BOUND_S: f64 = 120.0;
 
 /// The most places the followers `live` can fill (a maximum matching on
 /// eligibility, Kuhn's augmenting paths).
 pub fn fillable(inst: &Instance, live: &[usize]) -> usize {
-    fillable_of(inst, live, &inst.places())
+    fillable_of(inst, live, &inst.places(), |_, _| true)
 }
 
-/// The most of `places` the followers `live` can fill.
+/// The most of `places` the followers `live` can fill, follower `j` only
+/// the places `p` where `can(j, p)` (besides its eligibility).
 pub fn fillable_of(
     inst: &Instance,
     live: &[usize],
     places: &[crate::coalition::instance::Place],
+    can: impl Fn(usize, &crate::coalition::instance::Place) -> bool,
 ) -> usize {
     let mut owner: Vec<Option<usize>> = vec![None; places.len()];
     fn augment(
         inst: &Instance,
         places: &[crate::coalition::instance::Place],
+        can: &dyn Fn(usize, &crate::coalition::instance::Place) -> bool,
         j: usize,
         seen: &mut [bool],
         owner: &mut [Option<usize>],
     ) -> bool {
         for (p, place) in places.iter().enumerate() {
-            if seen[p] || !inst.eligible(j, place.coalition) {
+            if seen[p] || !inst.eligible(j, place.coalition) || !can(j, place) {
                 continue;
             }
             seen[p] = true;
-            if owner[p].is_none_or(|o| augment(inst, places, o, seen, owner)) {
+            if owner[p].is_none_or(|o| augment(inst, places, can, o, seen, owner)) {
                 owner[p] = Some(j);
                 return true;
             }
@@ -185,7 +189,7 @@ pub fn fillable_of(
     let mut n = 0;
     for &j in live {
         let mut seen = vec![false; places.len()];
-        if augment(inst, places, j, &mut seen, &mut owner) {
+        if augment(inst, places, &can, j, &mut seen, &mut owner) {
             n += 1;
         }
     }

@@ -229,16 +229,21 @@ pub fn simulate(
         let spares: Vec<usize> = (0..n)
             .filter(|j| !disabled.contains(&(c + j)) && !w.committed.contains(j))
             .collect();
+        let empty_for = |p: &crate::coalition::instance::Place| {
+            w.empty_since
+                .get(&(p.coalition, p.sector))
+                .map_or(0.0, |&t| now - t)
+        };
         let stale: Vec<crate::coalition::instance::Place> = inst
             .places()
             .into_iter()
-            .filter(|p| {
-                w.empty_since
-                    .get(&(p.coalition, p.sector))
-                    .is_some_and(|&t| now - t >= invariants::REPLACE_BOUND_S)
-            })
+            .filter(|p| empty_for(p) >= invariants::REPLACE_BOUND_S)
             .collect();
-        let can = invariants::fillable_of(&reported, &spares, &stale);
+        // A spare counts for a place it had the time to reach.
+        let can = invariants::fillable_of(&reported, &spares, &stale, |j, p| {
+            let f = &reported.followers()[j];
+            empty_for(p) >= invariants::REPLACE_BOUND_S + f.transit_s(p.pos)
+        });
         if can > 0 {
             let empty: Vec<(usize, usize, f64)> = stale
                 .iter()
@@ -253,7 +258,7 @@ pub fn simulate(
             w.checks.push_end(
                 "fillable-places-covered",
                 format!(
-                    "{can} of the places empty for over {} s could be held by the {} spares; empty (coalition, sector, since s): {empty:?}",
+                    "{can} of the places empty for over {} s plus a spare's transit could be held by the {} spares; empty (coalition, sector, since s): {empty:?}",
                     invariants::REPLACE_BOUND_S,
                     spares.len()
                 ),

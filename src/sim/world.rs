@@ -256,6 +256,14 @@ impl World {
         &self.inst
     }
 
+    /// The companion of system `sysid`, while it runs.
+    pub fn companion(&self, sysid: u8) -> Option<&Companion> {
+        self.drones
+            .iter()
+            .find(|d| d.sysid == sysid)
+            .and_then(|d| d.companion.as_ref())
+    }
+
     /// Simulated time now.
     pub fn now(&self) -> f64 {
         self.now
