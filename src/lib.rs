@@ -44,7 +44,8 @@
 //! - [`onboard`]: a drone's companion as a sans-IO machine: adapter, drone,
 //!   status timer and the swarm endpoint (sign, verify, deframe, decode),
 //!   frames in and out with `now` a parameter, so a simulation can step it
-//!   with emulated vehicles in virtual time.
+//!   with emulated vehicles in virtual time; and the fuzz harness of its
+//!   swarm receive path.
 //! - [`companion`]: its tokio driver, the onboard program: the autopilot
 //!   link, the swarm socket and the clock.
 //! - [`fleet`]: `firewatch run`: emulated fleet, the tokio driver of the
