@@ -348,11 +348,6 @@ impl Drone {
         changed
     }
 
-    /// True once the drone negotiates with an identity from its vehicle.
-    pub fn identity_live(&self) -> bool {
-        self.live
-    }
-
     /// Timers due at `now`.
     pub fn handle_timeout(&mut self, now: Time) {
         self.last_now = now;

@@ -37,8 +37,6 @@ pub struct SwarmObserver {
     identities: BTreeMap<u16, Response>,
     /// When each system id was first heard lead a coalition.
     took_lead: BTreeMap<u8, f64>,
-    /// Frames from a leader to a drone that had just taken the lead.
-    pub in_flight_to_new_leader: u64,
 }
 
 impl SwarmObserver {
@@ -51,7 +49,6 @@ impl SwarmObserver {
             leader_to_leader: 0,
             identities: BTreeMap::new(),
             took_lead: BTreeMap::new(),
-            in_flight_to_new_leader: 0,
         }
     }
 
@@ -68,11 +65,6 @@ impl SwarmObserver {
     /// How many followers announced their identity.
     pub fn identities_heard(&self) -> usize {
         self.identities.len()
-    }
-
-    /// The first identity follower `j` announced.
-    pub fn identity(&self, j: u16) -> Option<&Response> {
-        self.identities.get(&j)
     }
 
     /// `inst` with each follower as it announced itself: position and
@@ -122,8 +114,8 @@ impl SwarmObserver {
                 }
             }
             match (r.from, r.to) {
+                // In flight: sent before its sender could know.
                 (Addr::Leader(_), Addr::Leader(_)) if self.just_took_lead(&r.to, now) => {
-                    self.in_flight_to_new_leader += 1;
                     self.leader_frames += 1;
                 }
                 (Addr::Leader(_), Addr::Leader(_)) => {

@@ -255,6 +255,34 @@ impl Tracker {
         (0..self.coalitions).all(|k| done[k] || (heard[k] && !alive[k]))
     }
 
+    /// Members per coalition among the places flown now.
+    pub fn members(&self) -> Vec<usize> {
+        let mut members = vec![0usize; self.coalitions];
+        for a in self.flown() {
+            if let Some(m) = members.get_mut(a.coalition) {
+                *m += 1;
+            }
+        }
+        members
+    }
+
+    /// Every drone as it last reported, with the distance it flew.
+    pub fn drone_reports(&self) -> Vec<DroneReport> {
+        self.last
+            .iter()
+            .map(|(&id, s)| DroneReport {
+                system_id: id,
+                role: s.role,
+                coalition: s.coalition,
+                sector: s.sector,
+                phase: s.phase,
+                flown_m: self.flown_m.get(&id).copied().unwrap_or(0.0),
+                battery_pct: s.battery_pct,
+                battery_s: s.battery_s,
+            })
+            .collect()
+    }
+
     /// Last known position of every system, local metres.
     pub fn positions(&self) -> &BTreeMap<u8, Vec2> {
         &self.pos

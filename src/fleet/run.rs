@@ -14,7 +14,7 @@ use tokio::net::UdpSocket;
 use tokio::sync::{mpsc, watch};
 
 use super::radio::{self, RadioStats};
-use super::report::{DroneReport, RunReport, Tracker};
+use super::report::{RunReport, Tracker};
 use crate::coalition::centralized::solve_lsap;
 use crate::coalition::protocol::Timing;
 use crate::coalition::Instance;
@@ -329,24 +329,8 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
     // Distances and the optimum from where the vehicles said they were.
     let reported = observer.as_reported(&inst);
     let centralized = solve_lsap(&reported)?;
-    let mut members = vec![0usize; c];
-    for a in &flown {
-        members[a.coalition] += 1;
-    }
-    let drones = tracker
-        .last()
-        .iter()
-        .map(|(&id, s)| DroneReport {
-            system_id: id,
-            role: s.role,
-            coalition: s.coalition,
-            sector: s.sector,
-            phase: s.phase,
-            flown_m: tracker.flown_m.get(&id).copied().unwrap_or(0.0),
-            battery_pct: s.battery_pct,
-            battery_s: s.battery_s,
-        })
-        .collect::<Vec<_>>();
+    let members = tracker.members();
+    let drones = tracker.drone_reports();
     let followers_flown_m = drones
         .iter()
         .filter(|d| matches!(d.role, Role::Follower(_)))

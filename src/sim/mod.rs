@@ -20,7 +20,7 @@ use crate::coalition::assignment::Assignment;
 use crate::coalition::centralized::solve_lsap;
 use crate::drone::Role;
 use crate::fleet::radio::RadioStats;
-use crate::fleet::report::{DroneReport, RunReport};
+use crate::fleet::report::RunReport;
 use crate::model::separation::Approach;
 use crate::model::Mission;
 pub use faults::{SimFault, SimFaultKind};
@@ -111,24 +111,8 @@ pub fn simulate(
     // Distances and the optimum from where the vehicles said they were.
     let reported = w.observer().as_reported(&inst);
     let centralized = solve_lsap(&reported)?;
-    let mut members = vec![0usize; c];
-    for a in &flown {
-        members[a.coalition] += 1;
-    }
-    let drones: Vec<DroneReport> = t
-        .last()
-        .iter()
-        .map(|(&id, s)| DroneReport {
-            system_id: id,
-            role: s.role,
-            coalition: s.coalition,
-            sector: s.sector,
-            phase: s.phase,
-            flown_m: t.flown_m.get(&id).copied().unwrap_or(0.0),
-            battery_pct: s.battery_pct,
-            battery_s: s.battery_s,
-        })
-        .collect();
+    let members = t.members();
+    let drones = t.drone_reports();
     let ms = w.medium.stats();
     let swarm_rejected = w
         .drones
