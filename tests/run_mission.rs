@@ -157,39 +157,17 @@ fn thirty_percent_loss_on_the_swarm_still_completes_formation() {
 }
 
 #[test]
-fn a_follower_killed_mid_mission_is_replaced_and_coverage_restored() {
-    // Instance 9 (follower 6, system id 10) holds coalition 0's sector 0 in
-    // the optimum; it dies at 400 s, after full coverage.
-    let text = mission_text().replace("speedup = 20\n", "speedup = 20\nfaults = [\"400:9:die\"]\n");
-    assert!(text.contains("400:9:die"));
-    let (code, r, _) = fly("kill", &text);
-    assert_eq!(code, Some(0), "covered again at the end");
-    let restorations = r["restorations"].as_array().unwrap();
-    assert_eq!(restorations.len(), 1, "{restorations:?}");
-    let (lost, back) = (
-        restorations[0][0].as_f64().unwrap(),
-        restorations[0][1].as_f64().expect("restored"),
-    );
-    assert!(lost >= 400.0 && back > lost, "{lost} -> {back}");
-    // Another follower holds the sector now.
-    let flown = r["flown"].as_array().unwrap();
-    let holder = flown
-        .iter()
-        .find(|a| a["coalition"] == 0 && a["sector"] == 0)
-        .expect("coalition 0 sector 0 covered");
-    assert_ne!(holder["drone"], 6);
-    assert_eq!(flown.len(), 9);
-}
-
-#[test]
-fn a_leader_killed_is_succeeded_by_its_member_with_the_longest_battery() {
-    // Instance 0 leads coalition 0; it dies at 400 s, after full coverage.
-    // At 440 s instance 16 (follower 13, coalition 0's sector 1 in the
-    // optimum) dies too: the successor must recruit its replacement.
+fn a_leader_killed_is_succeeded_and_lost_members_are_replaced() {
+    // One run for both failures (tests/simulate.rs flies each on its own,
+    // in seconds): instance 0 leads coalition 0 and dies at 400 s, after
+    // full coverage; so does instance 12 (follower 9, coalition 1's sector
+    // 0 in the optimum), whose leader recruits its replacement. At 440 s
+    // instance 16 (follower 13, coalition 0's sector 1) dies too: the
+    // successor must recruit its replacement.
     // ArduPlane leaders and ArduCopter followers on UDP.
     let text = over_udp(&mission_text()).replace(
         "speedup = 20\n",
-        "speedup = 20\nfaults = [\"400:0:die\", \"440:16:die\"]\n",
+        "speedup = 20\nfaults = [\"400:0:die\", \"400:12:die\", \"440:16:die\"]\n",
     );
     assert!(text.contains("440:16:die"));
     let (code, r, _) = fly("leader", &text);
@@ -240,13 +218,22 @@ fn a_leader_killed_is_succeeded_by_its_member_with_the_longest_battery() {
             "follower {o} has more battery"
         );
     }
+    // Coalition 1's original leader replaced its lost member.
+    let holder_1_0 = flown
+        .iter()
+        .find(|a| a["coalition"] == 1 && a["sector"] == 0)
+        .expect("coalition 1 sector 0 covered");
+    assert_ne!(holder_1_0["drone"], 9, "follower 9 died");
+    // Coverage was lost at 400 s at the earliest (one gap, or two when the
+    // first replacement arrived before the second loss) and is back.
     let restorations = r["restorations"].as_array().unwrap();
-    assert_eq!(restorations.len(), 1, "{restorations:?}");
-    let (lost, back) = (
-        restorations[0][0].as_f64().unwrap(),
-        restorations[0][1].as_f64().expect("restored"),
-    );
-    assert!(lost >= 440.0 && back > lost, "{lost} -> {back}");
+    assert!((1..=2).contains(&restorations.len()), "{restorations:?}");
+    let first_lost = restorations[0][0].as_f64().unwrap();
+    assert!(first_lost >= 400.0, "{restorations:?}");
+    let last_back = restorations[restorations.len() - 1][1]
+        .as_f64()
+        .expect("restored");
+    assert!(last_back > 440.0, "{restorations:?}");
 }
 
 #[test]

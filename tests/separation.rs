@@ -99,13 +99,14 @@ fn the_incident_example_keeps_every_pair_the_separation_apart() {
 
 #[test]
 fn a_separation_that_leaves_the_leaders_one_band_exits_2_naming_it() {
-    // 35 m bands: room for 4 follower bands under 200 m, but for a single
-    // leader band within 30 m above fleet.leader_alt_m.
+    // 36 m bands: room for 4 follower bands under 200 m, but for a single
+    // leader band (36 m and the 5 m hold margin apart) within 40 m above
+    // fleet.leader_alt_m.
     let text = std::fs::read_to_string(path("mission_configs/paper_fig3.toml"))
         .unwrap()
         .replace(
             "[fleet]\n",
-            "[fleet]\nleader_alt_m = 200\nseparation_m = 35\n",
+            "[fleet]\nleader_alt_m = 200\nseparation_m = 36\n",
         );
     let dir = std::env::temp_dir().join(format!("firewatch-sep-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -125,7 +126,7 @@ fn a_separation_that_leaves_the_leaders_one_band_exits_2_naming_it() {
             && err.contains("fleet.separation_m")
             && err.contains("3 leaders need altitude bands")
             && err.contains("room for 1")
-            && err.contains("separation_m <= 30"),
+            && err.contains("separation_m <= 35"),
         "{err}"
     );
     // 30 m bands leave room for two: the mission plans.

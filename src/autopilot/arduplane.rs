@@ -1,8 +1,8 @@
 //! ArduPlane plans (the leaders). A plane cannot stop, so every goal is a
 //! circle; altitudes go out above mean sea level.
 //!
-//! - Takeoff: PARAM_SET TKOFF_ALT to the altitude (confirmed by PARAM_VALUE),
-//!   arm once armable, then TAKEOFF mode (13): the plane climbs out to
+//! - Takeoff: PARAM_SET TKOFF_ALT to the altitude and RTL_ALTITUDE to -1
+//!   (each confirmed by PARAM_VALUE), arm once armable, then TAKEOFF mode (13): the plane climbs out to
 //!   TKOFF_ALT and circles there. Already flying: GUIDED and DO_REPOSITION
 //!   here at the new altitude. ArduPlane arms in the mode it boots in:
 //!   its pre-arm checks do not depend on the mode (`Mode::_pre_arm_checks`
@@ -18,7 +18,12 @@
 //!   anything else as counter-clockwise, and sets the loiter radius only
 //!   when p3 > 0. The plane flies at its cruise airspeed.
 //! - Rtl: RTL mode (11); the plane circles home, so the plan ends when the
-//!   heartbeat shows RTL.
+//!   heartbeat shows RTL. With RTL_ALTITUDE -1 ("maintains current altitude
+//!   if set to -1", ArduPlane's Parameters.cpp) it flies home and circles
+//!   there in its own altitude band; at the default 100 m it would descend
+//!   through the leader bands below it and into the followers' top band on
+//!   the way (a fault campaign found a deposed leader 5.9 m from a loitering
+//!   one, Fig. 3 seed 838). Every RTL, the autopilot's own failsafes' too.
 //! - Land: DO_LAND_START, which needs a landing sequence in the mission
 //!   (FAILED without one).
 
@@ -30,6 +35,9 @@ use super::intent::Intent;
 use super::plan::{Goal, Step};
 use super::px4::global_int;
 use super::telemetry::VehicleState;
+
+/// RTL_ALTITUDE that makes ArduPlane return at the altitude it flies.
+const RTL_AT_CURRENT_ALTITUDE: f32 = -1.0;
 
 /// Horizontal tolerance of a plane's go-to: it circles the point at
 /// WP_LOITER_RAD (60-80 m by default), m.
@@ -90,6 +98,10 @@ pub(super) fn plan(
             Step::Param {
                 name: "TKOFF_ALT",
                 value: alt_m as f32,
+            },
+            Step::Param {
+                name: "RTL_ALTITUDE",
+                value: RTL_AT_CURRENT_ALTITUDE,
             },
             Step::Arm,
             Step::Mode(FlightMode::Takeoff),

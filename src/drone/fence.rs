@@ -15,7 +15,7 @@
 //! leaders' bands may fill (`fleet.leader_alt_m + LEADER_BAND_ROOM_M`,
 //! [`super::layers`]): every leader band lies in that room whatever the
 //! mission's separation, so the ceiling stays that far above the highest
-//! leader, 30 m with the defaults (top band 150 m, ceiling 180 m).
+//! leader, 30 m with the defaults (top band 160 m, ceiling 190 m).
 
 use crate::autopilot::FenceSpec;
 use crate::model::mission::LEADER_BAND_ROOM_M;
@@ -81,7 +81,7 @@ mod tests {
         );
         assert!((min_x + 1700.0).abs() < 0.01 && (max_x - 2500.0).abs() < 0.01);
         assert!((min_y + 500.0).abs() < 0.01 && (max_y - 2500.0).abs() < 0.01);
-        assert_eq!(f.alt_max_m, 180.0);
+        assert_eq!(f.alt_max_m, 190.0);
         assert_eq!(f.inclusion.len(), 4);
     }
 

@@ -1,10 +1,11 @@
 //! Altitude layers: how the fleet keeps its vehicles apart in height, as
 //! crewed fire aviation separates aircraft over a fire by altitude band.
 //!
-//! - Leaders fly above the followers, in bands `fleet.separation_m` apart
-//!   from `fleet.leader_alt_m` up to `leader_alt_m + LEADER_BAND_ROOM_M`
-//!   (30 m): `BL = floor(LEADER_BAND_ROOM_M / separation_m) + 1` bands (3
-//!   with the defaults: 120, 135, 150 m). The leader of coalition `k` climbs,
+//! - Leaders fly above the followers, in bands `fleet.separation_m +
+//!   LEADER_HOLD_MARGIN_M` (5 m: a plane's altitude hold) apart from
+//!   `fleet.leader_alt_m` up to `leader_alt_m + LEADER_BAND_ROOM_M` (40 m):
+//!   `BL = floor(LEADER_BAND_ROOM_M / (separation_m + LEADER_HOLD_MARGIN_M)) + 1`
+//!   bands (3 with the defaults: 120, 140, 160 m). The leader of coalition `k` climbs,
 //!   transits and loiters in band `k mod BL`. Leaders start from one launch
 //!   site and fly to different centres, so their climbs and transits cross;
 //!   with one band each (`k < BL`) no two of them level off, transit or
@@ -41,7 +42,9 @@
 //! Each drone computes its band from its own assignment: no message.
 
 use super::{Flight, Role};
-use crate::model::mission::{follower_bands, leader_bands as leader_band_count};
+use crate::model::mission::{
+    follower_bands, leader_band_spacing_m, leader_bands as leader_band_count,
+};
 
 /// Number of follower bands below the leaders.
 /// (At least 1: a mission's validation asks for one band per sector.)
@@ -62,7 +65,7 @@ pub fn leader_bands(flight: &Flight) -> usize {
 /// Altitude above home, metres, of the leader of `coalition`.
 pub fn leader_band_alt_m(flight: &Flight, coalition: usize) -> f64 {
     let band = coalition % leader_bands(flight);
-    flight.leader_alt_m + band as f64 * flight.separation_m
+    flight.leader_alt_m + band as f64 * leader_band_spacing_m(flight.separation_m)
 }
 
 /// Altitude above home, metres, a drone of `role` flies as a leader: its
@@ -119,10 +122,10 @@ mod tests {
         let f = flight();
         assert_eq!(leader_bands(&f), 3);
         let alts: Vec<f64> = (0..5).map(|k| leader_alt_m(&f, Role::Leader(k))).collect();
-        assert_eq!(alts, [120.0, 135.0, 150.0, 120.0, 135.0]);
+        assert_eq!(alts, [120.0, 140.0, 160.0, 120.0, 140.0]);
         assert_eq!(top_leader_alt_m(&f, 1), 120.0);
-        assert_eq!(top_leader_alt_m(&f, 2), 135.0);
-        assert_eq!(top_leader_alt_m(&f, 9), 150.0);
+        assert_eq!(top_leader_alt_m(&f, 2), 140.0);
+        assert_eq!(top_leader_alt_m(&f, 9), 160.0);
         // Every leader band is a separation above the top follower band.
         let top_follower = follower_alt_m(&f, 0, bands(&f) - 1, bands(&f));
         assert!(alts.iter().all(|a| a - top_follower >= f.separation_m));
@@ -139,8 +142,12 @@ mod tests {
             assert!(n >= 2, "{sep}");
             let mut alts: Vec<f64> = (0..n).map(|k| leader_band_alt_m(&f, k)).collect();
             alts.sort_by(f64::total_cmp);
+            // A separation and the hold margin apart.
             for w in alts.windows(2) {
-                assert!(w[1] - w[0] >= sep, "separation {sep}: {alts:?}");
+                assert!(
+                    w[1] - w[0] >= sep + crate::model::mission::LEADER_HOLD_MARGIN_M,
+                    "separation {sep}: {alts:?}"
+                );
             }
             let top = top_leader_alt_m(&f, n);
             assert!(top <= f.leader_alt_m + crate::model::mission::LEADER_BAND_ROOM_M);

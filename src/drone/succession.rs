@@ -38,6 +38,14 @@ pub const SUCCESSION_STEP_S: f64 = 5.0;
 /// How often a leader broadcasts its roster, seconds.
 pub const ROSTER_EVERY_S: f64 = 2.0;
 
+/// A member that no roster named this long after it committed was
+/// recruited by a leader that has since stood down (or never got its
+/// roster through): a roster heard after that which gives its sector to
+/// another follower replaces it as one that named it would, seconds. Three
+/// of the leader's roster periods: any roster from before the recruitment
+/// is long overtaken by then.
+pub const UNLISTED_AFTER_S: f64 = 3.0 * ROSTER_EVERY_S;
+
 /// One member in a roster.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RosterEntry {
@@ -87,6 +95,10 @@ pub struct Watch {
     on_station: bool,
     /// A roster named this member (so a newer one without it dropped it).
     listed: bool,
+    /// When the member committed.
+    since: Time,
+    /// When the held roster arrived.
+    roster_at: Time,
 }
 
 impl Watch {
@@ -100,6 +112,8 @@ impl Watch {
             lost_at: None,
             on_station: false,
             listed: false,
+            since: now,
+            roster_at: now,
         }
     }
 
@@ -108,9 +122,13 @@ impl Watch {
     /// someone else for the sector and not this member (a member the
     /// leader dropped while its autopilot or its link was silent, and
     /// replaced). A roster from before this member joined, which never
-    /// named it, says nothing.
+    /// named it, says nothing; one that arrived [`UNLISTED_AFTER_S`] after
+    /// it committed speaks as if a roster had named it (the member of a
+    /// leader that stood down before its roster got through: a successor
+    /// holds the sector now).
     pub fn replaced(&self, sector: usize) -> bool {
-        let Some(r) = self.roster.as_ref().filter(|_| self.listed) else {
+        let late = self.roster_at.0 >= self.since.0 + (UNLISTED_AFTER_S * 1e6) as u64;
+        let Some(r) = self.roster.as_ref().filter(|_| self.listed || late) else {
             return false;
         };
         !r.members.iter().any(|e| e.follower == self.me)
@@ -140,6 +158,7 @@ impl Watch {
         if self.roster.as_ref().is_none_or(|h| r.epoch >= h.epoch) {
             self.listed |= r.members.iter().any(|e| e.follower == self.me);
             self.roster = Some(r.clone());
+            self.roster_at = now;
             self.last_heard = now;
             self.lost_at = None;
         }
@@ -461,6 +480,29 @@ mod tests {
             !w.replaced(0),
             "another sector's holder is not its replacement"
         );
+    }
+
+    #[test]
+    fn a_member_no_roster_named_is_replaced_by_a_late_roster() {
+        // Member 3 of sector 1, recruited at 10 s by a leader that stood
+        // down before any of its rosters got through; the successor's
+        // rosters name 5 (itself) in sector 1 (fig4 seed 162 of the fault
+        // campaigns: both orbited the sector).
+        let successor = RosterMsg {
+            coalition: 0,
+            epoch: 4,
+            members: vec![RosterEntry {
+                follower: 5,
+                sector: 1,
+                battery_s: None,
+            }],
+        };
+        let mut w = Watch::new(0, 3, Time(10 * S));
+        w.roster(&successor, Time(12 * S));
+        assert!(!w.replaced(1), "early: it may be a roster from before");
+        w.roster(&successor, Time(16 * S));
+        assert!(w.replaced(1), "late: a successor holds the sector");
+        assert!(!w.replaced(0));
     }
 
     #[test]

@@ -5,6 +5,11 @@
 //! current, so that a successor's frames count as its coalition leader's;
 //! a frame to a drone that took the lead less than [`IN_FLIGHT_S`] before
 //! was sent before its sender could have heard of it, and is not counted.
+//! Where the sender's own numbering is at hand (the simulation, which sees
+//! every companion, [`SwarmObserver::observe_sent`]), that is decided by
+//! what the sender had heard: a leader's frame to a drone it did not know
+//! to lead (the roster that said so lost in a burst) is counted apart,
+//! [`SwarmObserver::to_unknown_leader`], not as leader-to-leader.
 //! The identity each follower first announced (where its vehicle said it
 //! was, the flight time its battery had) gives the instance the report's
 //! optimum is solved on ([`SwarmObserver::as_reported`]).
@@ -33,6 +38,9 @@ pub struct SwarmObserver {
     pub leader_frames: u64,
     /// Frames from a leader to a leader.
     pub leader_to_leader: u64,
+    /// Frames from a leader to a drone that led a coalition by then, which
+    /// its sender had not heard of ([`SwarmObserver::observe_sent`]).
+    pub to_unknown_leader: u64,
     /// The first identity each follower announced, by follower index.
     identities: BTreeMap<u16, Response>,
     /// When each system id was first heard lead a coalition.
@@ -47,6 +55,7 @@ impl SwarmObserver {
             follower_frames: 0,
             leader_frames: 0,
             leader_to_leader: 0,
+            to_unknown_leader: 0,
             identities: BTreeMap::new(),
             took_lead: BTreeMap::new(),
         }
@@ -88,6 +97,28 @@ impl SwarmObserver {
     /// One datagram off the medium at `now` (simulated seconds); the
     /// FW_STATUS reports in it, by source system.
     pub fn observe(&mut self, datagram: &[u8], now: f64) -> Vec<(u8, FW_STATUS_DATA)> {
+        self.observe_with(datagram, now, None)
+    }
+
+    /// One datagram as its sender sends it at `now`, with the sender's own
+    /// numbering `sender` (who it had heard lead): a frame from a leader to
+    /// a leader that its sender numbered a follower is
+    /// [`SwarmObserver::to_unknown_leader`].
+    pub fn observe_sent(
+        &mut self,
+        datagram: &[u8],
+        now: f64,
+        sender: &SwarmIds,
+    ) -> Vec<(u8, FW_STATUS_DATA)> {
+        self.observe_with(datagram, now, Some(sender))
+    }
+
+    fn observe_with(
+        &mut self,
+        datagram: &[u8],
+        now: f64,
+        sender: Option<&SwarmIds>,
+    ) -> Vec<(u8, FW_STATUS_DATA)> {
         let mut statuses = Vec::new();
         let mut d = Deframer::<SwarmMessage>::new();
         d.push(datagram);
@@ -113,9 +144,21 @@ impl SwarmObserver {
                     self.identities.entry(j).or_insert(*id);
                 }
             }
+            let unknown_to_sender = sender.is_some_and(|ids| {
+                self.ids
+                    .system_id(r.to)
+                    .is_ok_and(|s| matches!(ids.addr(s), Some(Addr::Follower(_))))
+            });
             match (r.from, r.to) {
+                // Its sender had not heard that its recipient leads now.
+                (Addr::Leader(_), Addr::Leader(_)) if unknown_to_sender => {
+                    self.to_unknown_leader += 1;
+                    self.leader_frames += 1;
+                }
                 // In flight: sent before its sender could know.
-                (Addr::Leader(_), Addr::Leader(_)) if self.just_took_lead(&r.to, now) => {
+                (Addr::Leader(_), Addr::Leader(_))
+                    if sender.is_none() && self.just_took_lead(&r.to, now) =>
+                {
                     self.leader_frames += 1;
                 }
                 (Addr::Leader(_), Addr::Leader(_)) => {

@@ -232,6 +232,12 @@ impl Companion {
         self.swarm.counters()
     }
 
+    /// The swarm's numbering as this companion knows it: who it has heard
+    /// lead a coalition.
+    pub fn swarm_ids(&self) -> &SwarmIds {
+        self.swarm.ids()
+    }
+
     /// Once the vehicle reported its home: upload the mission's fence
     /// ([`crate::drone::fence`]) and enable it.
     fn fence_once_home_is_known(&mut self, now: f64) {

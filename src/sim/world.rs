@@ -520,7 +520,7 @@ impl World {
                 }
                 Outgoing::Swarm(bytes) => {
                     let before = self.observer.leader_to_leader;
-                    self.observer.observe(&bytes, now);
+                    self.observer.observe_sent(&bytes, now, c.swarm_ids());
                     if self.observer.leader_to_leader > before {
                         self.checks.leader_to_leader(d.sysid, now);
                     }

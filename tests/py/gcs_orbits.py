@@ -25,8 +25,8 @@ listener's data alone (the report only for the comparison):
   loiter radius (report.json's leader_flown_radius_m: ArduPlane scales it
   by EAS2TAS^2 and flies outside it), never beyond 2x that radius, at
   the altitude of its band (mean relative altitude within LEADER_ALT_TOL_M
-  of fleet.leader_alt_m + (k mod BL) * fleet.separation_m for coalition k,
-  BL = floor(LEADER_BAND_ROOM_M / separation_m) + 1, the rule of
+  of fleet.leader_alt_m + (k mod BL) * (fleet.separation_m + 5) for coalition k,
+  BL = floor(LEADER_BAND_ROOM_M / (separation_m + 5)) + 1, the rule of
   src/drone/layers.rs), and no two leaders in one band when there are no
   more coalitions than bands;
 - the listener's system id -> (leader?, coalition, sector) equals the
@@ -53,9 +53,11 @@ EARTH_M = 6_371_000.0
 ALT_TOL_M = 2.0
 # A plane's loiter holds its altitude less tightly than a copter's orbit.
 LEADER_ALT_TOL_M = 5.0
-# Room above fleet.leader_alt_m for the leaders' bands
-# (firewatch::model::mission::LEADER_BAND_ROOM_M).
-LEADER_BAND_ROOM_M = 30.0
+# Room above fleet.leader_alt_m for the leaders' bands, and what their
+# spacing leaves besides the separation
+# (firewatch::model::mission::LEADER_BAND_ROOM_M, LEADER_HOLD_MARGIN_M).
+LEADER_BAND_ROOM_M = 40.0
+LEADER_HOLD_MARGIN_M = 5.0
 
 
 def band_alt(fleet, sectors, coalition, sector):
@@ -70,14 +72,14 @@ def band_alt(fleet, sectors, coalition, sector):
 def leader_bands(fleet):
     """The number of leader bands (src/drone/layers.rs)."""
     sep = float(fleet.get("separation_m", 15.0))
-    return int(LEADER_BAND_ROOM_M // sep) + 1
+    return int(LEADER_BAND_ROOM_M // (sep + LEADER_HOLD_MARGIN_M)) + 1
 
 
 def leader_band_alt(fleet, coalition):
     """The altitude of a leader's band (src/drone/layers.rs)."""
     low = float(fleet.get("leader_alt_m", 120.0))
     sep = float(fleet.get("separation_m", 15.0))
-    return low + (coalition % leader_bands(fleet)) * sep
+    return low + (coalition % leader_bands(fleet)) * (sep + LEADER_HOLD_MARGIN_M)
 
 
 def local(lat0, lon0, lat, lon):

@@ -146,16 +146,35 @@ pub const ENDPOINT_PREFIXES: [&str; 6] = [
 /// leader bands lie from `leader_alt_m` up to `leader_alt_m + LEADER_BAND_ROOM_M`
 /// (the rule is in `crate::drone::layers`), and the fence's ceiling is set
 /// above that room (`crate::drone::fence`).
-pub const LEADER_BAND_ROOM_M: f64 = 30.0;
+pub const LEADER_BAND_ROOM_M: f64 = 40.0;
 
-/// Leader altitude bands `separation_m` apart from `leader_alt_m` up to
-/// `leader_alt_m + LEADER_BAND_ROOM_M`: 3 with the default 15 m; 1 (every
-/// leader at `leader_alt_m`) when the separation is wider than the room.
+/// What the leaders' bands leave besides the separation, metres: a plane
+/// holds its altitude less tightly than a multicopter (ArduPlane's TECS
+/// trades height for speed in turns and approaches its target altitude
+/// from below), so two leaders each a little off their bands must still be
+/// `separation_m` apart. Bands exactly `separation_m` apart let two leaders
+/// levelling off one band apart come 14.6 m close under a 15 m separation
+/// (docs/simulation.md).
+pub const LEADER_HOLD_MARGIN_M: f64 = 5.0;
+
+/// The spacing of the leaders' bands, metres: the separation plus
+/// [`LEADER_HOLD_MARGIN_M`].
+pub fn leader_band_spacing_m(separation_m: f64) -> f64 {
+    separation_m + LEADER_HOLD_MARGIN_M
+}
+
+/// The widest separation that leaves the leaders two bands.
+pub const LEADER_SEPARATION_MAX_M: f64 = LEADER_BAND_ROOM_M - LEADER_HOLD_MARGIN_M;
+
+/// Leader altitude bands [`leader_band_spacing_m`] apart from
+/// `leader_alt_m` up to `leader_alt_m + LEADER_BAND_ROOM_M`: 3 with the
+/// default 15 m (120, 140, 160 m); 1 (every leader at `leader_alt_m`) when
+/// the spacing is wider than the room.
 pub fn leader_bands(separation_m: f64) -> usize {
     if !(separation_m > 0.0 && separation_m.is_finite()) {
         return 1;
     }
-    (LEADER_BAND_ROOM_M / separation_m).floor() as usize + 1
+    (LEADER_BAND_ROOM_M / leader_band_spacing_m(separation_m)).floor() as usize + 1
 }
 
 /// Follower altitude bands `separation_m` apart from `follower_alt_m` up to

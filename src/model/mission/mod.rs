@@ -20,8 +20,9 @@ mod validate;
 
 pub use field::Field;
 pub use fleet::{
-    follower_bands, leader_bands, ArdupilotLink, Autopilot, EmulatorBoot, FleetSection,
-    DEFAULT_TAKEOFF_DEADLINE_S, LEADER_BAND_ROOM_M,
+    follower_bands, leader_band_spacing_m, leader_bands, ArdupilotLink, Autopilot, EmulatorBoot,
+    FleetSection, DEFAULT_TAKEOFF_DEADLINE_S, LEADER_BAND_ROOM_M, LEADER_HOLD_MARGIN_M,
+    LEADER_SEPARATION_MAX_M,
 };
 pub use network::NetworkSection;
 pub use roster::{Emulated, Home, RosterDrone, RosterRole};

@@ -261,13 +261,14 @@ impl Mission {
             return bad(
                 "fleet.separation_m",
                 format!(
-                    "{} leaders need altitude bands fleet.separation_m apart within {} m above \
-                     fleet.leader_alt_m (under the fence's ceiling); separation_m = {} leaves room \
-                     for {leader_bands}: use separation_m <= {}",
+                    "{} leaders need altitude bands fleet.separation_m + {} m apart within {} m \
+                     above fleet.leader_alt_m (under the fence's ceiling); separation_m = {} \
+                     leaves room for {leader_bands}: use separation_m <= {}",
                     self.coalitions.count,
+                    super::LEADER_HOLD_MARGIN_M,
                     super::LEADER_BAND_ROOM_M,
                     f.separation_m,
-                    super::LEADER_BAND_ROOM_M
+                    super::LEADER_SEPARATION_MAX_M
                 ),
             );
         }
