@@ -129,8 +129,8 @@ fn a_separation_that_leaves_the_leaders_one_band_exits_2_naming_it() {
             && err.contains("separation_m <= 35"),
         "{err}"
     );
-    // 30 m bands leave room for two: the mission plans.
-    std::fs::write(&bad, text.replace("separation_m = 35", "separation_m = 30")).unwrap();
+    // 35 m (40 m bands) leaves room for two: the mission plans.
+    std::fs::write(&bad, text.replace("separation_m = 36", "separation_m = 35")).unwrap();
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_firewatch"))
         .arg("plan")
         .arg(&bad)

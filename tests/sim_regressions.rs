@@ -81,3 +81,68 @@ fn a_mission_whose_leader_died_with_no_member_ends_once_the_rest_is_covered() {
     let v = broken(&o, "fillable-places-covered");
     assert!(v.is_empty(), "{v:?}");
 }
+
+fn fig3() -> Mission {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("mission_configs/paper_fig3.toml");
+    Mission::load(&p).expect("the mission file")
+}
+
+#[test]
+fn leaders_levelling_off_one_band_apart_keep_the_separation() {
+    // Fig. 3 seed 25: with the leader bands exactly fleet.separation_m
+    // apart, two leaders levelling off one band apart came 14.6 m close
+    // under the 15 m separation. The bands are now the separation plus
+    // model::mission::LEADER_HOLD_MARGIN_M apart.
+    let o = replay(&fig3(), 25);
+    let s = broken(&o, "separation");
+    assert!(s.is_empty(), "{s:?}");
+}
+
+#[test]
+fn a_deposed_leader_returns_home_in_its_own_band() {
+    // Fig. 3 seed 838: a leader deposed during a loss burst returned to
+    // launch descending towards ArduPlane's default RTL_ALTITUDE of 100 m,
+    // through the band of a loitering leader (5.9 m apart at 763.5 s). The
+    // companion sets RTL_ALTITUDE -1 (return at the current altitude).
+    let o = replay(&fig3(), 838);
+    let s = broken(&o, "separation");
+    assert!(s.is_empty(), "{s:?}");
+}
+
+#[test]
+fn a_spare_recruited_by_a_leader_that_stood_down_leaves_to_the_successor() {
+    // Fig. 4 seed 162: during a loss burst a member took over its
+    // coalition while its leader, not hearing it, recruited a spare for
+    // its sector; the leader stood down before the spare heard a roster
+    // naming it, and spare and successor orbited one sector. A roster
+    // heard drone::succession::UNLISTED_AFTER_S after committing that gives
+    // the sector to another follower now sends the spare home.
+    let o = replay(&fig4(), 162);
+    let v = broken(&o, "one-holder-per-sector");
+    assert!(v.is_empty(), "{v:?}");
+}
+
+#[test]
+fn a_frame_to_a_leader_its_sender_never_heard_of_is_not_leader_to_leader() {
+    // Fig. 3 seed 229: leader 1's successor, recruiting during a loss
+    // burst, bid for a follower that had just taken over coalition 2; the
+    // roster that said so never reached it. The simulation's observer now
+    // asks the sender's numbering (SwarmObserver::observe_sent): such a
+    // frame counts as to_unknown_leader; a frame to a drone its sender
+    // had heard lead would still break the invariant.
+    let o = replay(&fig3(), 229);
+    let v = broken(&o, "no-leader-to-leader");
+    assert!(v.is_empty(), "{v:?}");
+}
+
+#[test]
+fn a_place_whose_member_is_lost_in_transit_is_empty_from_the_loss() {
+    // Fig. 3 seed 46: the member of coalition 0's sector 1 was lost on its
+    // way there at 234 s and its replacement, the nearest spare, was still
+    // flying its 7 km at the end. The place counted as empty from 0 s,
+    // and the invariant asked for a spare that would have arrived long
+    // ago. A place a live follower is flying to is not empty.
+    let o = replay(&fig3(), 46);
+    let v = broken(&o, "fillable-places-covered");
+    assert!(v.is_empty(), "{v:?}");
+}

@@ -296,28 +296,26 @@ fn eight_seeds_of_fig4_without_faults_break_no_invariant() {
     clean("mission_configs/paper_fig4.toml", 0);
 }
 
-/// With random faults (3 or more per mission) the safety invariants hold:
-/// no panic, no forged frame reaches a negotiation, time never goes back.
-/// The liveness and separation invariants still fail on some seeds (the
-/// open work of the simulation issue, listed in docs/simulation.md); this
-/// test prints them with their replay lines and does not hide them, but
-/// only the safety invariants gate it.
-#[test]
-fn random_faults_never_panic_forge_or_turn_time_back() {
-    let c = campaign_of(
-        "mission_configs/paper_fig4.toml",
-        0..12,
-        &FaultPlan::Random,
-        "random",
-    );
+/// 50 seeds of random faults (3 to 5 per mission: vehicles and leaders
+/// dying, silent autopilots, battery failsafes, GPS loss, loss bursts,
+/// duplicated and reordered frames, floods of forged frames), every
+/// invariant of src/sim/invariants.rs checked at every step: none breaks.
+/// A failure prints each violation with its replay line.
+fn fifty_random_seeds(path_: &str) {
+    let c = campaign_of(path_, 0..50, &FaultPlan::Random, "random");
+    assert_eq!(c.missions.len(), 50);
     assert!(c.missions.iter().all(|m| m.faults.len() >= 3));
-    let safety = ["no-panic", "forged-never-negotiates", "time-monotonic"];
-    let broken: Vec<_> = c
-        .violations
-        .iter()
-        .filter(|v| safety.contains(&v.violation.invariant))
-        .collect();
-    assert!(broken.is_empty(), "{} safety violations", broken.len());
+    assert!(c.violations.is_empty(), "{} violations", c.violations.len());
+}
+
+#[test]
+fn fifty_seeds_of_fig3_with_random_faults_break_no_invariant() {
+    fifty_random_seeds("mission_configs/paper_fig3.toml");
+}
+
+#[test]
+fn fifty_seeds_of_fig4_with_random_faults_break_no_invariant() {
+    fifty_random_seeds("mission_configs/paper_fig4.toml");
 }
 
 #[test]

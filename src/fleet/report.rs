@@ -155,6 +155,17 @@ impl Tracker {
 
     /// Places held by orbiting followers.
     pub fn flown(&self) -> Vec<Assigned> {
+        self.places_in(&[Phase::Orbiting])
+    }
+
+    /// Places orbited, or that a follower is on its way to (freshly
+    /// reported): a place whose member is lost in transit is empty from
+    /// then, not from the start.
+    pub fn attended(&self) -> Vec<Assigned> {
+        self.places_in(&[Phase::Orbiting, Phase::Transit])
+    }
+
+    fn places_in(&self, phases: &[Phase]) -> Vec<Assigned> {
         let mut v: Vec<Assigned> = self
             .last
             .iter()
@@ -164,7 +175,7 @@ impl Tracker {
                     .is_some_and(|t| self.now - t <= STATUS_STALE_S)
             })
             .map(|(_, s)| s)
-            .filter(|s| s.phase == Phase::Orbiting)
+            .filter(|s| phases.contains(&s.phase))
             .filter_map(|s| match (s.role, s.coalition, s.sector) {
                 (Role::Follower(j), Some(c), Some(k)) => Some(Assigned {
                     coalition: c,

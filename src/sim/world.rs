@@ -126,7 +126,8 @@ pub struct World {
     target_heard: usize,
     /// Followers that ever reported holding a sector (no longer spares).
     pub(super) committed: std::collections::BTreeSet<usize>,
-    /// Places empty at the last tick, and since when.
+    /// Places neither orbited nor flown to at the last tick, and since
+    /// when.
     pub(super) empty_since: std::collections::BTreeMap<(usize, usize), f64>,
 }
 
@@ -322,7 +323,7 @@ impl World {
             }
             let held: Vec<(usize, usize)> = self
                 .tracker
-                .flown()
+                .attended()
                 .iter()
                 .map(|a| (a.coalition, a.sector))
                 .collect();

@@ -333,9 +333,11 @@ mod tests {
     fn three_leader_bands_above_the_followers_by_default() {
         let f = FleetSection::default();
         assert_eq!(leader_bands(f.separation_m), 3);
-        assert_eq!(leader_bands(10.0), 4);
-        assert_eq!(leader_bands(30.0), 2);
-        assert_eq!(leader_bands(31.0), 1);
+        // Spaced the separation and the 5 m hold margin apart within 40 m.
+        assert_eq!(leader_bands(10.0), 3);
+        assert_eq!(leader_bands(5.0), 5);
+        assert_eq!(leader_bands(LEADER_SEPARATION_MAX_M), 2);
+        assert_eq!(leader_bands(LEADER_SEPARATION_MAX_M + 1.0), 1);
         assert_eq!(leader_bands(f64::NAN), 1);
     }
 
