@@ -146,3 +146,16 @@ fn a_place_whose_member_is_lost_in_transit_is_empty_from_the_loss() {
     let v = broken(&o, "fillable-places-covered");
     assert!(v.is_empty(), "{v:?}");
 }
+
+#[test]
+fn a_formation_a_loss_burst_swallowed_is_recruited_for_again() {
+    // Fig. 4 seed 233: a burst of 87 % loss from 7 s to 32 s swallowed the
+    // formation's assignments, every coalition formed with no member, and
+    // no place was ever covered. A leader whose formation left requests
+    // unanswered now recruits for its empty sectors after
+    // drone::replace::ROUND_RETRY_S, under the formation's requirement.
+    let o = replay(&fig4(), 233);
+    let v = broken(&o, "fillable-places-covered");
+    assert!(v.is_empty(), "{v:?}");
+    assert!(o.record.covered > 0, "{} places covered", o.record.covered);
+}

@@ -357,7 +357,16 @@ impl Drone {
                 if self.roster.is_none() && !self.deposed && m.is_done() {
                     let members = m.outcome().members;
                     tracing::info!(leader = ?self.role, ?members, t = now.secs(), "coalition formed");
-                    self.roster = Some(replace::Roster::formed(&members, now));
+                    let mut roster = replace::Roster::formed(&members, now);
+                    // Sectors the formation left empty while some request
+                    // went unanswered (lost in a burst, a follower out of
+                    // range or silent) get a round of their own later.
+                    // When every request was answered the formation is the
+                    // optimum and no round could fill more.
+                    if let (Some(co), true) = (&self.coalition, m.unanswered() > 0) {
+                        roster.open_unformed(co.sectors.len(), now);
+                    }
+                    self.roster = Some(roster);
                     self.roster_changed(now);
                 }
             }
@@ -417,7 +426,7 @@ impl Drone {
                     );
                     changed = true;
                 } else {
-                    roster.open.push(r.sector);
+                    roster.nobody_for(r.sector, now);
                 }
                 self.round = None;
             }
@@ -433,13 +442,20 @@ impl Drone {
                 "member back on its sector"
             );
         }
-        if self.round.is_none() && !roster.open.is_empty() {
-            let s = roster.open.remove(0);
+        let due = if self.round.is_none() {
+            roster.next_open(now)
+        } else {
+            None
+        };
+        if let Some(s) = due {
             // A replacement holds the sector for what is left of the
-            // mission, not for all of it.
+            // mission, not for all of it; a sector the formation left
+            // empty is recruited for as at the formation.
             let mut co = co.clone();
-            let left = (co.requirement.mission_time_s - now.secs()).max(0.0);
-            co.requirement.mission_time_s = left;
+            if !roster.is_unformed(s) {
+                let left = (co.requirement.mission_time_s - now.secs()).max(0.0);
+                co.requirement.mission_time_s = left;
+            }
             self.round = Some(replace::Round::new(
                 &co,
                 s,

@@ -18,6 +18,18 @@ use crate::coalition::protocol::{Leader, Machine, Message, Time, Timing, Transmi
 /// Seconds without a member's status before it counts as failed.
 pub const MEMBER_SILENT_S: f64 = 10.0;
 
+/// Seconds before a sector whose round found nobody is recruited for
+/// again: spares come into range, their identities go live, a member
+/// lands and is out of the count; a round each second would fill the
+/// channel with proposals nobody can take.
+pub const ROUND_RETRY_S: f64 = 20.0;
+
+/// Rounds for a sector the formation left empty. Without faults the
+/// formation is the optimum and no round can fill more; these are for the
+/// followers whose answers a loss burst swallowed (Fig. 4 seed 233: every
+/// coalition formed with no member under 87 % loss).
+pub const FORMATION_RETRIES: u32 = 1;
+
 impl Drone {
     /// A member its leader replaced (dropped while it was silent, its
     /// sector given to another follower, [`super::succession::Watch::replaced`])
@@ -141,6 +153,12 @@ pub struct Roster {
     pub members: BTreeMap<usize, Member>,
     /// Sectors waiting for a round.
     pub open: Vec<usize>,
+    /// Open sectors whose last round found nobody, and when to try again.
+    pub retry_at: BTreeMap<usize, Time>,
+    /// Sectors the formation left empty, and the rounds they have left
+    /// ([`FORMATION_RETRIES`]): recruited for under the formation's
+    /// requirement (the whole mission), not a replacement's.
+    pub unformed: BTreeMap<usize, u32>,
     /// Members replaced so far.
     pub replaced: u32,
     /// Followers that are not members but report orbiting one of the
@@ -179,6 +197,59 @@ impl Roster {
             m.gone |= gone;
             m.battery_s = battery_s.or(m.battery_s);
         }
+    }
+
+    /// Open every one of the coalition's `sectors` that no member holds,
+    /// but `except` (a successor's own).
+    pub fn open_unheld(&mut self, sectors: usize, except: Option<usize>) {
+        self.open = (0..sectors)
+            .filter(|&s| Some(s) != except && !self.members.values().any(|m| m.sector == s))
+            .collect();
+    }
+
+    /// The sectors a formation at `now` left empty, of the coalition's
+    /// `sectors`: open after [`ROUND_RETRY_S`], for [`FORMATION_RETRIES`]
+    /// rounds.
+    pub fn open_unformed(&mut self, sectors: usize, now: Time) {
+        self.open_unheld(sectors, None);
+        let later = Time(now.0 + (ROUND_RETRY_S * 1e6) as u64);
+        for &s in &self.open {
+            self.unformed.insert(s, FORMATION_RETRIES);
+            self.retry_at.insert(s, later);
+        }
+    }
+
+    /// True when `sector` is one the formation left empty (its round
+    /// recruits under the formation's requirement).
+    pub fn is_unformed(&self, sector: usize) -> bool {
+        self.unformed.contains_key(&sector)
+    }
+
+    /// The round for `sector` at `now` found nobody: open again, after
+    /// [`ROUND_RETRY_S`]; a sector the formation left empty only while it
+    /// has rounds left.
+    pub fn nobody_for(&mut self, sector: usize, now: Time) {
+        if let Some(left) = self.unformed.get_mut(&sector) {
+            *left = left.saturating_sub(1);
+            if *left == 0 {
+                self.unformed.remove(&sector);
+                return;
+            }
+        }
+        self.open.push(sector);
+        self.retry_at
+            .insert(sector, Time(now.0 + (ROUND_RETRY_S * 1e6) as u64));
+    }
+
+    /// The next open sector due for a round at `now`, taken off the list.
+    pub fn next_open(&mut self, now: Time) -> Option<usize> {
+        let i = self
+            .open
+            .iter()
+            .position(|s| self.retry_at.get(s).is_none_or(|&t| t <= now))?;
+        let s = self.open.remove(i);
+        self.retry_at.remove(&s);
+        Some(s)
     }
 
     /// Follower `j`, not a member, reports orbiting `sector` at `now`.
@@ -232,8 +303,50 @@ impl Roster {
         for (j, s) in &failed {
             self.members.remove(j);
             self.open.push(*s);
+            self.retry_at.remove(s);
+            self.unformed.remove(s);
             self.replaced += 1;
         }
         failed
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const S: u64 = 1_000_000;
+
+    #[test]
+    fn a_sector_nobody_took_waits_before_its_next_round() {
+        let mut r = Roster::formed(&[(0, 7)], Time(0));
+        r.open_unheld(3, None);
+        assert_eq!(r.open, [1, 2]);
+        assert_eq!(r.next_open(Time(S)), Some(1));
+        r.nobody_for(1, Time(2 * S));
+        assert_eq!(r.next_open(Time(3 * S)), Some(2), "1 waits");
+        assert_eq!(r.next_open(Time(3 * S)), None);
+        assert_eq!(r.next_open(Time(22 * S)), Some(1));
+    }
+
+    #[test]
+    fn a_sector_the_formation_left_empty_gets_its_rounds_and_no_more() {
+        let mut r = Roster::formed(&[(1, 7)], Time(0));
+        r.open_unformed(2, Time(0));
+        assert!(r.is_unformed(0));
+        assert_eq!(r.next_open(Time(S)), None, "not before ROUND_RETRY_S");
+        let mut at = Time((ROUND_RETRY_S * 1e6) as u64);
+        for _ in 0..FORMATION_RETRIES {
+            assert_eq!(r.next_open(at), Some(0));
+            r.nobody_for(0, at);
+            at = Time(at.0 + (ROUND_RETRY_S * 1e6) as u64);
+        }
+        assert_eq!(r.next_open(Time(at.0 + 100 * S)), None, "given up");
+        assert!(!r.is_unformed(0));
+        // A lost member's sector is a replacement's, retried for good.
+        r.members.get_mut(&7).unwrap().gone = true;
+        assert_eq!(r.check(Time(at.0 + 200 * S)), [(7, 1)]);
+        assert!(!r.is_unformed(1));
+        assert_eq!(r.next_open(Time(at.0 + 200 * S)), Some(1));
     }
 }

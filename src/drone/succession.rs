@@ -300,9 +300,7 @@ impl Drone {
             }
         }
         // Sectors nobody in the roster holds are recruited for.
-        roster.open = (0..co.sectors.len())
-            .filter(|s| Some(*s) != mine && !members.iter().any(|(ms, _)| ms == s))
-            .collect();
+        roster.open_unheld(co.sectors.len(), mine);
         tracing::warn!(
             coalition = k,
             follower = w.me,

@@ -63,6 +63,9 @@ pub struct GlobalLeader {
     slots: Vec<Slot>,
     /// Assignments out: seq -> (sector, follower).
     assigns: BTreeMap<u16, (usize, u16)>,
+    /// Requests that ran out of retries: an identity asked for, or an
+    /// assignment, that no answer came to.
+    unanswered: u32,
 }
 
 impl GlobalLeader {
@@ -95,6 +98,7 @@ impl GlobalLeader {
             taken: BTreeSet::new(),
             slots,
             assigns: BTreeMap::new(),
+            unanswered: 0,
         }
     }
 
@@ -217,6 +221,14 @@ impl GlobalLeader {
     }
 }
 
+impl GlobalLeader {
+    /// Requests of the formation that no answer came to (lost, or their
+    /// follower silent): 0 when every follower asked and assigned answered.
+    pub fn unanswered(&self) -> u32 {
+        self.unanswered
+    }
+}
+
 impl Machine for GlobalLeader {
     fn handle(&mut self, msg: &Message, now: Time) {
         if self.phase == Phase::Done {
@@ -259,6 +271,7 @@ impl Machine for GlobalLeader {
         }
         self.base.maybe_propose(now);
         for (seq, _) in self.base.requests.on_timeout(now, &mut self.base.out) {
+            self.unanswered += 1;
             if let Some((s, j)) = self.assigns.remove(&seq) {
                 // Silent member: treat it as committed elsewhere.
                 self.refused(s, j, now);
