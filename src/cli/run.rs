@@ -3,14 +3,19 @@
 //! JSON report, GeoJSON, pictures and tlogs; exit 0 only when every place
 //! was covered.
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::time::Duration;
 
 use anyhow::Context;
+use indicatif::{ProgressBar, ProgressStyle};
+use tokio::sync::watch;
 
 use super::CliError;
 use crate::coalition::evaluate::MethodRecord;
 use crate::coalition::Method;
 use crate::drone::Flight;
+use crate::fleet::progress::RunProgress;
 use crate::fleet::{run, RunOptions};
 use crate::model::Mission;
 
@@ -47,6 +52,7 @@ pub(super) fn run_cmd(a: RunArgs) -> Result<(), CliError> {
             "--speedup must be > 0, got {speedup}"
         )));
     }
+    let (progress_tx, progress_rx) = tokio::sync::watch::channel(RunProgress::default());
     let opts = RunOptions {
         speedup,
         gcs: a.gcs.clone(),
@@ -60,6 +66,7 @@ pub(super) fn run_cmd(a: RunArgs) -> Result<(), CliError> {
             }),
             false => None,
         },
+        progress: Some(progress_tx),
     };
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
@@ -67,9 +74,11 @@ pub(super) fn run_cmd(a: RunArgs) -> Result<(), CliError> {
         .enable_all()
         .build()
         .context("cannot start the runtime")?;
-    let (report, inst) = rt
-        .block_on(run(&mission, &opts))
-        .map_err(|e| CliError::Usage(e.to_string()))?;
+    let display = rt.spawn(show_progress(progress_rx.clone()));
+    let flown = rt.block_on(run(&mission, &opts));
+    display.abort();
+    finish_progress(&progress_rx.borrow());
+    let (report, inst) = flown.map_err(|e| CliError::Usage(e.to_string()))?;
     print!("{}", report.summary());
     let json = serde_json::to_string_pretty(&report).context("report to JSON")?;
     let path = a.out.join("report.json");
@@ -122,5 +131,46 @@ pub(super) fn run_cmd(a: RunArgs) -> Result<(), CliError> {
             inst.places().len(),
             a.wall_limit
         )))
+    }
+}
+
+/// Wall seconds between two plain progress lines.
+const PLAIN_EVERY_S: u64 = 10;
+
+/// The runner's progress on stderr until aborted: a spinner line redrawn on
+/// every snapshot on a terminal, else a plain line every
+/// [`PLAIN_EVERY_S`] seconds of wall time.
+async fn show_progress(mut rx: watch::Receiver<RunProgress>) {
+    if std::io::stderr().is_terminal() {
+        let bar = ProgressBar::new_spinner();
+        bar.set_style(ProgressStyle::with_template("{spinner} {msg}").expect("static template"));
+        bar.enable_steady_tick(Duration::from_millis(200));
+        // Cleared when the task is aborted (the bar is dropped).
+        let _clear = ClearOnDrop(bar.clone());
+        while rx.changed().await.is_ok() {
+            bar.set_message(rx.borrow_and_update().to_string());
+        }
+    } else {
+        let every = Duration::from_secs(PLAIN_EVERY_S);
+        let mut tick = tokio::time::interval_at(tokio::time::Instant::now() + every, every);
+        loop {
+            tick.tick().await;
+            eprintln!("run: {}", *rx.borrow());
+        }
+    }
+}
+
+/// The last snapshot, as a plain line, when stderr is not a terminal.
+fn finish_progress(p: &RunProgress) {
+    if !std::io::stderr().is_terminal() {
+        eprintln!("run done: {p}");
+    }
+}
+
+struct ClearOnDrop(ProgressBar);
+
+impl Drop for ClearOnDrop {
+    fn drop(&mut self) {
+        self.0.finish_and_clear();
     }
 }

@@ -90,6 +90,7 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
     } else {
         None
     };
+    let started = std::time::Instant::now();
     let violations = AtomicU64::new(0);
     let finished = AtomicU64::new(0);
     let done = |r: &crate::sim::SeedRecord| {
@@ -101,13 +102,18 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
                 b.set_message(format!("{v} violations"));
                 b.inc(1);
             }
-            None => eprintln!(
-                "seed {}: {}, {} violations, {:.2} s ({k}/{total} done, {v} violations so far)",
-                r.seed,
-                r.outcome,
-                r.violations.len(),
-                r.wall_s
-            ),
+            None => {
+                // The missions left at the mean wall time per mission so far.
+                let spent = started.elapsed().as_secs_f64();
+                let left = spent / k as f64 * (total - k) as f64;
+                eprintln!(
+                    "seed {}: {}, {} violations, {:.2} s ({k}/{total} missions done, {v} violations so far, {left:.0} s left)",
+                    r.seed,
+                    r.outcome,
+                    r.violations.len(),
+                    r.wall_s
+                )
+            }
         }
     };
     let wall = std::time::Instant::now();

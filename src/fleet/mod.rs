@@ -7,6 +7,7 @@
 
 pub mod observe;
 pub mod processes;
+pub mod progress;
 pub mod radio;
 pub mod report;
 pub mod run;

@@ -13,6 +13,7 @@ use std::time::Instant;
 use tokio::net::UdpSocket;
 use tokio::sync::{mpsc, watch};
 
+use super::progress::RunProgress;
 use super::radio::{self, RadioStats};
 use super::report::{RunReport, Tracker};
 use crate::coalition::centralized::solve_lsap;
@@ -47,6 +48,9 @@ pub struct RunOptions {
     pub flight: Flight,
     /// One `firewatch companion` process per drone instead of tasks.
     pub processes: Option<super::processes::Processes>,
+    /// Where the runner publishes its progress on every tick (and once at
+    /// the end), for a display.
+    pub progress: Option<watch::Sender<RunProgress>>,
 }
 
 /// Why the run could not happen.
@@ -244,6 +248,17 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
     // Ctrl-C or SIGTERM ends the run as the wall-time limit does:
     // companions stopped, report written with what was flown so far.
     let mut interrupted = std::pin::pin!(crate::shutdown::requested());
+    let places = inst.places().len();
+    let publish = |tracker: &Tracker, now: f64| {
+        if let Some(p) = &opts.progress {
+            p.send_replace(RunProgress::of(
+                tracker,
+                places,
+                now,
+                wall.elapsed().as_secs_f64(),
+            ));
+        }
+    };
     loop {
         tokio::select! {
             r = &mut interrupted => {
@@ -285,6 +300,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
             _ = tick.tick() => {
                 let now = clock.now();
                 tracker.tick(now);
+                publish(&tracker, now);
                 // Full now, for a while, past the last injected fault, and
                 // every coalition's leader on station for at least a lap.
                 let held = |since: Option<f64>| since.is_some_and(|t| now >= t + HOLD_AFTER_COVERAGE_S);
@@ -297,6 +313,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
             }
         }
     }
+    publish(&tracker, clock.now());
     let _ = stop_tx.send(true);
     let companion_processes = children.len();
     let mut rejected = if children.is_empty() {
