@@ -32,7 +32,7 @@
 
 use std::collections::VecDeque;
 
-use mavlink::dialects::ardupilotmega::MavMessage;
+use mavlink::dialects::ardupilotmega::{MavMessage, MavState};
 use mavlink::MavHeader;
 
 mod arducopter;
@@ -69,6 +69,11 @@ pub const COMPANION_COMPONENT: u8 = 191;
 pub const AUTOPILOT_COMPONENT: u8 = 1;
 /// Seconds without a HEARTBEAT after which the vehicle is lost.
 pub const LOST_AFTER_S: f64 = 3.0;
+
+/// A HEARTBEAT this long after the one before, though the link was not
+/// lost, may follow a reset of the autopilot (two beats of its 1 Hz
+/// missed; `emulator::reboot`): the adapter plans again.
+pub const REBOOT_GAP_S: f64 = 2.0;
 
 /// What the tracker's commands belong to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -217,12 +222,20 @@ impl Adapter {
             }
             _ => {}
         }
+        let (was, last_heartbeat) = (self.state.system_status, self.state.last_heartbeat);
         self.state.update(msg, now);
         if let Some(f) = self.fence.as_mut() {
             f.handle(msg, now);
         }
         match msg {
-            MavMessage::HEARTBEAT(_) => self.on_heartbeat(now),
+            MavMessage::HEARTBEAT(h) => {
+                let booted = was.is_some_and(|w| !booting(w)) && booting(h.system_status);
+                let gap = last_heartbeat.is_some_and(|t| now - t >= REBOOT_GAP_S - 1e-9);
+                if booted || gap {
+                    self.on_reboot(now);
+                }
+                self.on_heartbeat(now);
+            }
             MavMessage::COMMAND_ACK(a) => {
                 self.tracker.handle_ack(a, now);
             }
@@ -342,6 +355,25 @@ impl Adapter {
         self.fence = None;
     }
 
+    /// The vehicle booted again (a HEARTBEAT saying so after one that did
+    /// not), or was silent for [`REBOOT_GAP_S`] but less than
+    /// [`LOST_AFTER_S`] (a watchdog reset comes back armed in its mode, but
+    /// without its streams and its guided target): ask for the streams and
+    /// plan again, as after a lost link.
+    fn on_reboot(&mut self, now: f64) {
+        if self.connection != Connection::Up {
+            return;
+        }
+        tracing::warn!(sysid = ?self.sysid, "the autopilot may have rebooted; asking again");
+        self.link.connected(now);
+        // A goal reached keeps its plan (a setpoint stream goes on feeding
+        // the vehicle); one under way starts again from the vehicle's state.
+        if self.goal.as_ref().is_some_and(|g| !g.done) {
+            self.stop_plan();
+            self.start_plan(now);
+        }
+    }
+
     fn on_heartbeat(&mut self, now: f64) {
         match self.connection {
             Connection::Waiting => {
@@ -445,4 +477,13 @@ impl Adapter {
         self.stop_plan();
         self.goal = None;
     }
+}
+
+/// A HEARTBEAT status of an autopilot initialising: ArduCopter and PX4
+/// say BOOT, ArduPlane CALIBRATING while INITIALISING.
+fn booting(s: MavState) -> bool {
+    matches!(
+        s,
+        MavState::MAV_STATE_BOOT | MavState::MAV_STATE_UNINIT | MavState::MAV_STATE_CALIBRATING
+    )
 }

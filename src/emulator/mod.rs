@@ -7,6 +7,7 @@
 //! - [`fixedwing`]: point-mass fixed wing: airspeed, bank-limited turns, loiter guidance.
 //! - [`battery`]: flight time as capacity, drain by state.
 //! - [`boot`]: the boot timeline (GPS, EKF origin, pre-arm, position estimate).
+//! - [`reboot`]: an autopilot reset: the silence, a cold boot or a watchdog reset.
 //! - [`fence`]: geofences: the fence store, its mission protocol, breach state.
 //! - [`params`]: parameter tables (real names and units).
 //! - [`streams`]: telemetry stream scheduling (ArduPilot stream groups).
@@ -79,6 +80,7 @@ pub mod fuzz;
 pub mod multicopter;
 pub mod params;
 pub mod px4;
+pub mod reboot;
 pub mod streams;
 pub mod telemetry;
 pub mod vehicle;

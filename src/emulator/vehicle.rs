@@ -29,6 +29,10 @@ pub enum VehicleFault {
     /// GPS lost: no position estimate; a flying vehicle takes the
     /// autopilot's failsafe action.
     GpsLost,
+    /// The autopilot resets ([`super::reboot`]): silent while it restarts,
+    /// then a cold boot, or (an armed ArduPilot) a watchdog reset that
+    /// restores the armed state and the mode.
+    Reboot,
 }
 
 /// An emulated autopilot, pure: simulated time is a parameter.

@@ -1,13 +1,17 @@
 //! Faults injected at a simulated time, from the command line
 //! (`--fault T:INSTANCE:KIND[:ARG]`) or a mission file (`fleet.faults`): the
-//! vehicle dies, its battery drains k times faster, it loses GPS, its link
-//! drops for a while, or its link loses a percentage of frames.
+//! vehicle dies, its autopilot reboots, its battery drains k times faster,
+//! it loses GPS, its link drops for a while, or its link loses a percentage
+//! of frames.
 
 /// What happens.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FaultKind {
     /// The vehicle goes down and stops answering.
     Die,
+    /// The autopilot resets (`emulator::reboot`): silent while it restarts,
+    /// then boots again, or resumes armed after a watchdog reset.
+    Reboot,
     /// The battery drains this many times faster.
     BatteryDrain(f64),
     /// GPS lost.
@@ -30,11 +34,11 @@ pub struct Fault {
 }
 
 impl Fault {
-    /// Parse `T:INSTANCE:KIND[:ARG]`: `die`, `battery:K`, `gps`,
+    /// Parse `T:INSTANCE:KIND[:ARG]`: `die`, `reboot`, `battery:K`, `gps`,
     /// `link:SECONDS`, `loss:PERCENT`.
     pub fn parse(s: &str) -> Result<Fault, String> {
         let usage = || {
-            format!("{s}: expected T:INSTANCE:KIND[:ARG] with KIND die, battery:K, gps, link:SECONDS or loss:PERCENT")
+            format!("{s}: expected T:INSTANCE:KIND[:ARG] with KIND die, reboot, battery:K, gps, link:SECONDS or loss:PERCENT")
         };
         let parts: Vec<&str> = s.split(':').collect();
         if parts.len() < 3 {
@@ -50,6 +54,7 @@ impl Fault {
         };
         let kind = match (parts[2], parts.len()) {
             ("die", 3) => FaultKind::Die,
+            ("reboot", 3) => FaultKind::Reboot,
             ("gps", 3) => FaultKind::GpsLost,
             ("battery", 4) => FaultKind::BatteryDrain(arg(3).ok_or_else(usage)?),
             ("link", 4) => FaultKind::LinkDown(arg(3).ok_or_else(usage)?),
@@ -89,6 +94,8 @@ mod tests {
             FaultKind::BatteryDrain(5.0)
         );
         assert_eq!(Fault::parse("1:0:gps").unwrap().kind, FaultKind::GpsLost);
+        assert_eq!(Fault::parse("5:2:reboot").unwrap().kind, FaultKind::Reboot);
+        assert!(Fault::parse("5:2:reboot:1").is_err());
         assert_eq!(
             Fault::parse("30:1:link:10").unwrap().kind,
             FaultKind::LinkDown(10.0)

@@ -1,5 +1,6 @@
 //! Faults of a simulated mission: the emulator's own (`T:INSTANCE:KIND[:ARG]`
-//! of [`crate::model::fault`]: a vehicle dies, its battery drains, it loses
+//! of [`crate::model::fault`]: a vehicle dies, its autopilot reboots, its
+//! battery drains, it loses
 //! GPS, its autopilot link goes silent for a while, its link loses frames),
 //! and those only a simulation can inject: a companion that dies, a burst
 //! of loss on the whole swarm link, duplicated and reordered swarm frames
@@ -54,14 +55,14 @@ pub struct SimFault {
 
 impl SimFault {
     /// Parse `T:INSTANCE:KIND[:ARG]`: the kinds of `--fault` (`die`,
-    /// `battery:K`, `gps`, `link:SECONDS`, `loss:PERCENT`) and `companion`,
+    /// `reboot`, `battery:K`, `gps`, `link:SECONDS`, `loss:PERCENT`) and `companion`,
     /// `burst:SECONDS:PERCENT`, `flood:FRAMES`, `duplicate:PERCENT`,
     /// `reorder:PERCENT`.
     pub fn parse(s: &str) -> Result<SimFault, String> {
         let parts: Vec<&str> = s.split(':').collect();
         let usage = || {
             format!(
-                "{s}: expected T:INSTANCE:KIND[:ARG] with KIND die, battery:K, gps, link:SECONDS, \
+                "{s}: expected T:INSTANCE:KIND[:ARG] with KIND die, reboot, battery:K, gps, link:SECONDS, \
                  loss:PERCENT, companion, burst:SECONDS:PERCENT, flood:FRAMES, duplicate:PERCENT \
                  or reorder:PERCENT"
             )
@@ -147,6 +148,7 @@ impl fmt::Display for SimFault {
         let (t, i) = (self.at_s, self.instance);
         match self.kind {
             SimFaultKind::Vehicle(FaultKind::Die) => write!(f, "{t}:{i}:die"),
+            SimFaultKind::Vehicle(FaultKind::Reboot) => write!(f, "{t}:{i}:reboot"),
             SimFaultKind::Vehicle(FaultKind::GpsLost) => write!(f, "{t}:{i}:gps"),
             SimFaultKind::Vehicle(FaultKind::BatteryDrain(k)) => write!(f, "{t}:{i}:battery:{k}"),
             SimFaultKind::Vehicle(FaultKind::LinkDown(s)) => write!(f, "{t}:{i}:link:{s}"),
@@ -193,7 +195,7 @@ pub fn random(seed: u64, leaders: usize, followers: usize) -> Vec<SimFault> {
         let at_s = round(rng.random_range(0.0..RANDOM_UNTIL_S));
         let any = rng.random_range(0..total.max(1));
         let follower = leaders + rng.random_range(0..followers.max(1));
-        let pick = rng.random_range(0..10u32);
+        let pick = rng.random_range(0..11u32);
         let f = |instance, kind| SimFault {
             at_s,
             instance,
@@ -241,6 +243,7 @@ pub fn random(seed: u64, leaders: usize, followers: usize) -> Vec<SimFault> {
                 let frames = rng.random_range(50..300u32);
                 out.push(f(0, SimFaultKind::Flood { frames }));
             }
+            9 => out.push(f(any, SimFaultKind::Vehicle(FaultKind::Reboot))),
             _ => out.push(f(
                 rng.random_range(0..leaders.max(1)),
                 SimFaultKind::Vehicle(FaultKind::Die),
@@ -259,6 +262,7 @@ mod tests {
     fn specs_read_back_and_random_draws_replay() {
         for s in [
             "400:9:die",
+            "12:4:reboot",
             "1:0:gps",
             "30:1:link:10",
             "3:0:companion",

@@ -376,6 +376,7 @@ impl World {
         }
         match f.kind {
             SimFaultKind::Vehicle(k) => {
+                let mut fell = false;
                 let Some(d) = self
                     .drones
                     .iter_mut()
@@ -387,10 +388,19 @@ impl World {
                     FaultKind::LinkDown(s) => d.link_down_until = f.at_s + s,
                     FaultKind::Loss(p) => d.link_loss = p,
                     FaultKind::Die => d.vehicle.inject_fault(VehicleFault::Die),
+                    FaultKind::Reboot => {
+                        d.vehicle.inject_fault(VehicleFault::Reboot);
+                        fell = !d.vehicle.alive();
+                    }
                     FaultKind::BatteryDrain(x) => {
                         d.vehicle.inject_fault(VehicleFault::BatteryDrain(x))
                     }
                     FaultKind::GpsLost => d.vehicle.inject_fault(VehicleFault::GpsLost),
+                }
+                // A PX4 reset in the air: the vehicle falls.
+                if fell && f.instance >= c {
+                    self.live.retain(|&j| j != f.instance - c);
+                    self.retarget();
                 }
             }
             SimFaultKind::CompanionDies => {

@@ -21,6 +21,18 @@ impl ArduCopter {
         if self.dead {
             return;
         }
+        if self.reboot.take() {
+            self.reset(now);
+        }
+        if self.reboot.silent(now) {
+            // Restarting: the airframe flies on, nothing goes out.
+            while self.last_step + PHYSICS_DT <= now {
+                self.last_step += PHYSICS_DT;
+                self.physics(self.last_step);
+            }
+            self.out.clear();
+            return;
+        }
         if self.last_heartbeat.is_none() {
             self.emit_due(now);
         }

@@ -22,6 +22,7 @@ use super::fence::breach::ZoneCache;
 use super::fence::{FenceMonitor, FenceServer, FenceSwitch, Rules};
 use super::multicopter::{Enu, Limits, Multicopter};
 use super::params::{Encoding, ParamError, Params};
+use super::reboot::{self, Reboot};
 use super::streams::{data_stream_request, sr0_param_of, stream_group_of, Streams};
 use super::telemetry::{self, Snapshot};
 use crate::model::GeoOrigin;
@@ -133,6 +134,7 @@ pub struct ArduCopter {
     failsafe: bool,
     dead: bool,
     gps_lost: bool,
+    reboot: Reboot,
     streams: Streams,
     /// The fence store and its mission protocol.
     fence: FenceServer,
@@ -214,6 +216,7 @@ impl ArduCopter {
             failsafe: false,
             dead: false,
             gps_lost: false,
+            reboot: Reboot::default(),
             streams: Streams::default(),
             fence: FenceServer::new(sysid, Rules::ARDUPILOT),
             fence_zones: ZoneCache::default(),
@@ -292,6 +295,7 @@ impl ArduCopter {
     pub fn inject(&mut self, fault: VehicleFault) {
         match fault {
             VehicleFault::Die => self.dead = true,
+            VehicleFault::Reboot => self.reboot.request(),
             VehicleFault::BatteryDrain(k) => self.battery.drain_factor = k.max(0.0),
             VehicleFault::BatteryCharge(f) => self.battery.set_charge(f),
             VehicleFault::GpsLost => {
@@ -306,6 +310,33 @@ impl ArduCopter {
                 }
             }
         }
+    }
+
+    /// The reset of a [`VehicleFault::Reboot`] at `now`: armed, a watchdog
+    /// reset (armed, the mode entered again from here, streams forgotten);
+    /// disarmed, a cold boot after [`reboot::COLD_BOOT_SILENT_S`].
+    fn reset(&mut self, now: f64) {
+        if self.armed {
+            self.reboot.silence(now + reboot::WATCHDOG_SILENT_S);
+            self.streams = Streams::default();
+            let m = self.mode;
+            self.mode = mode::STABILIZE;
+            if self.set_mode(m, now) != MavResult::MAV_RESULT_ACCEPTED {
+                self.mode = m;
+            }
+            return;
+        }
+        let at = now + reboot::COLD_BOOT_SILENT_S;
+        let mut fresh = ArduCopter::new(self.sysid, self.home, 1.0, at).with_boot(self.boot);
+        fresh.params = reboot::kept_params(&self.params, &fresh.params);
+        fresh.battery = self.battery.clone();
+        fresh.frame = self.frame;
+        fresh.fence = self.fence.clone();
+        fresh.gps_lost = self.gps_lost;
+        fresh.last_step = self.last_step;
+        fresh.out.clear();
+        fresh.reboot.silence(at);
+        *self = fresh;
     }
 
     fn limits(&self) -> Limits {
@@ -332,7 +363,7 @@ impl ArduCopter {
 
     /// A frame arrived at `now` (sim seconds).
     pub fn handle(&mut self, header: &MavHeader, msg: &MavMessage, now: f64) {
-        if self.dead {
+        if self.dead || self.reboot.silent(now) {
             return;
         }
         if let Some(reply) = self.fence.handle(header, msg, now) {

@@ -25,6 +25,7 @@ use super::fence::{FenceMonitor, FenceServer, FenceSwitch, Rules};
 use super::fixedwing::{FixedWing, Limits};
 use super::multicopter::Enu;
 use super::params::{Encoding, ParamError, Params};
+use super::reboot::{self, Reboot};
 use super::streams::{data_stream_request, sr0_param_of, stream_group_of, Streams, SR0_PARAMS};
 use super::telemetry::{command_ack, statustext, Snapshot};
 use crate::model::{GeoOrigin, Vec2};
@@ -144,6 +145,7 @@ pub struct ArduPlane {
     failsafe: bool,
     dead: bool,
     gps_lost: bool,
+    reboot: Reboot,
     streams: Streams,
     /// The fence store and its mission protocol.
     fence: FenceServer,
@@ -240,6 +242,7 @@ impl ArduPlane {
             failsafe: false,
             dead: false,
             gps_lost: false,
+            reboot: Reboot::default(),
             streams: Streams::default(),
             fence: FenceServer::new(sysid, Rules::ARDUPILOT),
             fence_zones: ZoneCache::default(),
@@ -255,6 +258,37 @@ impl ArduPlane {
             "ArduPlane V4.7.0-dev (emulated)",
         );
         p
+    }
+
+    /// The reset of a [`VehicleFault::Reboot`] at `now`: armed, a watchdog
+    /// reset (armed, the mode entered again from here: GUIDED loiters where
+    /// the plane is; streams from the SR0_ parameters); disarmed, a cold
+    /// boot after [`reboot::COLD_BOOT_SILENT_S`].
+    fn reset(&mut self, now: f64) {
+        if self.armed {
+            self.reboot.silence(now + reboot::WATCHDOG_SILENT_S);
+            self.streams = Streams::default();
+            for (name, group) in SR0_PARAMS {
+                self.streams.set_group(group, self.params.get(name), now);
+            }
+            let m = self.mode;
+            self.mode = mode::INITIALISING;
+            if self.set_mode(m) != MavResult::MAV_RESULT_ACCEPTED {
+                self.mode = m;
+            }
+            return;
+        }
+        let at = now + reboot::COLD_BOOT_SILENT_S;
+        let mut fresh = ArduPlane::new(self.sysid, self.home, 1.0, at).with_boot(self.boot);
+        fresh.params = reboot::kept_params(&self.params, &fresh.params);
+        fresh.battery = self.battery.clone();
+        fresh.frame = self.frame;
+        fresh.fence = self.fence.clone();
+        fresh.gps_lost = self.gps_lost;
+        fresh.last_step = self.last_step;
+        fresh.out.clear();
+        fresh.reboot.silence(at);
+        *self = fresh;
     }
 
     /// The same plane booting on `boot`'s timeline (the strict
@@ -359,6 +393,7 @@ impl ArduPlane {
     pub fn inject(&mut self, fault: VehicleFault) {
         match fault {
             VehicleFault::Die => self.dead = true,
+            VehicleFault::Reboot => self.reboot.request(),
             VehicleFault::BatteryDrain(k) => self.battery.drain_factor = k.max(0.0),
             VehicleFault::BatteryCharge(f) => self.battery.set_charge(f),
             // ArduPlane's EKF failsafe acts only in VTOL modes
@@ -408,7 +443,7 @@ impl ArduPlane {
 
     /// A frame arrived at `now` (sim seconds).
     pub fn handle(&mut self, header: &MavHeader, msg: &MavMessage, now: f64) {
-        if self.dead {
+        if self.dead || self.reboot.silent(now) {
             return;
         }
         if let Some(reply) = self.fence.handle(header, msg, now) {

@@ -22,6 +22,7 @@ use super::boot::Boot;
 use super::fence::{FenceMonitor, FenceServer, Rules, Zone};
 use super::multicopter::{Enu, Limits, Multicopter};
 use super::params::{Encoding, ParamError, ParamRequest, Params};
+use super::reboot::{self, Reboot};
 use super::streams::{ids, Streams};
 use super::telemetry::{self, Snapshot};
 use super::vehicle::{Link, Vehicle, VehicleFault};
@@ -136,6 +137,7 @@ pub struct Px4 {
     failsafe: bool,
     dead: bool,
     gps_lost: bool,
+    reboot: Reboot,
     ready_sent: bool,
     streams: [Streams; 2],
     /// The fence store and its mission protocol.
@@ -211,6 +213,7 @@ impl Px4 {
             failsafe: false,
             dead: false,
             gps_lost: false,
+            reboot: Reboot::default(),
             ready_sent: false,
             streams: [Streams::default(), Streams::default()],
             fence: FenceServer::new(sysid, Rules::PX4),
@@ -324,7 +327,7 @@ impl Px4 {
 
     /// A frame arrived on `link` at `now` (sim seconds).
     pub fn handle(&mut self, link: u8, header: &MavHeader, msg: &MavMessage, now: f64) {
-        if self.dead {
+        if self.dead || self.reboot.silent(now) {
             return;
         }
         let link = link.min(LINK_GCS);
@@ -391,6 +394,10 @@ impl Px4 {
     pub fn inject(&mut self, fault: VehicleFault) {
         match fault {
             VehicleFault::Die => self.dead = true,
+            // Armed in the air, PX4 comes back disarmed and the vehicle
+            // falls: down at once, as one that died.
+            VehicleFault::Reboot if self.armed && !self.frame.on_ground() => self.dead = true,
+            VehicleFault::Reboot => self.reboot.request(),
             VehicleFault::BatteryDrain(k) => self.battery.drain_factor = k.max(0.0),
             VehicleFault::BatteryCharge(f) => self.battery.set_charge(f),
             VehicleFault::GpsLost => {
@@ -406,6 +413,22 @@ impl Px4 {
                 }
             }
         }
+    }
+
+    /// The reset of a [`VehicleFault::Reboot`] on the ground at `now`: a
+    /// cold boot after [`reboot::COLD_BOOT_SILENT_S`].
+    fn reset(&mut self, now: f64) {
+        let at = now + reboot::COLD_BOOT_SILENT_S;
+        let mut fresh = Px4::new(self.sysid, self.home, 1.0, at).with_boot(self.boot);
+        fresh.params = self.params.clone();
+        fresh.battery = self.battery.clone();
+        fresh.frame = self.frame;
+        fresh.fence = self.fence.clone();
+        fresh.gps_lost = self.gps_lost;
+        fresh.last_step = self.last_step;
+        fresh.out.clear();
+        fresh.reboot.silence(at);
+        *self = fresh;
     }
 
     /// What the telemetry builders need.

@@ -1,0 +1,80 @@
+//! An autopilot reboot, as the personalities model it (docs/emulator.md,
+//! "Reboot"): the flight controller resets, is silent (no frame out, every
+//! frame in dropped) while it restarts, and comes back in one of two ways.
+//!
+//! - A reset while disarmed (or, on PX4, while armed on the ground) is a
+//!   cold boot: the boot timeline starts again after the silence, disarmed,
+//!   in the boot mode, streams forgotten, home set again once the estimator
+//!   has a position. What lives in storage stays: parameters (ArduPilot's
+//!   EEPROM, PX4's parameter file) and the stored fence; the vehicle stands
+//!   where it stood with the battery it had.
+//! - A reset of an armed ArduPilot is a watchdog reset (the commanded
+//!   MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN is refused while armed): the board
+//!   resets after 1 s without a pat of its independent watchdog
+//!   (libraries/AP_HAL_ChibiOS/hwdef/common/watchdog.h) and comes back armed
+//!   in the mode it flew, from the persistent data (`AP_HAL::Util::
+//!   was_watchdog_armed`; AP_Arming skips its checks then, ArduPlane's
+//!   `update_home` keeps home), its streams and its guided target lost (the
+//!   mode is entered again from where the vehicle is).
+//! - PX4 restores nothing: it reboots on command only while disarmed
+//!   (Commander's VEHICLE_CMD_PREFLIGHT_REBOOT_SHUTDOWN: `!isArmed()`), and a
+//!   reset in the air leaves the vehicle disarmed in the air: it falls; the
+//!   emulator takes it down as a vehicle that died.
+
+/// Silence of a cold boot, simulated seconds: from the reset to the first
+/// HEARTBEAT, about 2 s on ArduPilot SITL ([`super::Boot::ARDUPILOT`]; PX4
+/// SITL 1.4 s); the boot timeline starts again when the vehicle is heard
+/// (so its milestones come up to 2 s later than after a power-on). Shorter
+/// than the companion's `autopilot::LOST_AFTER_S`: the companion does not
+/// lose its autopilot, it sees it boot (a HEARTBEAT saying BOOT, or
+/// ArduPlane's CALIBRATING, after one that did not) and asks again.
+pub const COLD_BOOT_SILENT_S: f64 = 2.0;
+
+/// Silence of a watchdog reset in flight, simulated seconds: the 1 s
+/// watchdog timeout and about 1 s from the reset to the first HEARTBEAT
+/// (a watchdog reset skips the bootloader's wait; an assumption, not
+/// measured).
+pub const WATCHDOG_SILENT_S: f64 = 2.0;
+
+/// A reboot asked for, and the silence of one under way.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Reboot {
+    requested: bool,
+    silent_until: f64,
+}
+
+impl Reboot {
+    /// A reboot is to happen at the next step.
+    pub fn request(&mut self) {
+        self.requested = true;
+    }
+
+    /// True once after [`Reboot::request`]: the step that carries it out.
+    pub fn take(&mut self) -> bool {
+        std::mem::take(&mut self.requested)
+    }
+
+    /// Silent until `t`.
+    pub fn silence(&mut self, t: f64) {
+        self.silent_until = t;
+    }
+
+    /// True while the autopilot restarts at `now`.
+    pub fn silent(&self, now: f64) -> bool {
+        now < self.silent_until
+    }
+}
+
+/// The parameters an ArduPilot keeps over a cold boot: `stored`, with the
+/// stream rates (SR0_) of a `fresh` vehicle: the rates a client asked for
+/// are forgotten (docs/autopilot.md: asked again after a reboot).
+pub fn kept_params(
+    stored: &super::params::Params,
+    fresh: &super::params::Params,
+) -> super::params::Params {
+    let mut p = stored.clone();
+    for (name, _) in super::streams::SR0_PARAMS {
+        let _ = p.set(name, fresh.get(name));
+    }
+    p
+}
