@@ -11,11 +11,13 @@ use std::path::Path;
 
 use firewatch::autopilot::LOST_AFTER_S;
 use firewatch::emulator::arducopter::{mode, ArduCopter};
+use firewatch::emulator::px4::Px4;
 use firewatch::emulator::reboot::{COLD_BOOT_SILENT_S, WATCHDOG_SILENT_S};
-use firewatch::emulator::{Boot, Vehicle, VehicleFault};
+use firewatch::emulator::{command_long, Boot, Vehicle, VehicleFault};
 use firewatch::model::{GeoOrigin, Mission};
 use firewatch::sim::{default_limit_s, simulate, SimFault};
-use mavlink::dialects::ardupilotmega::{MavMessage, MavModeFlag, MavState};
+use mavlink::dialects::ardupilotmega::{MavCmd, MavMessage, MavModeFlag, MavState};
+use mavlink::MavHeader;
 use serde_json::Value;
 
 fn fig3(specs: &[&str]) -> Value {
@@ -51,9 +53,9 @@ fn holders(r: &Value) -> Vec<(u64, u64, u64)> {
     v
 }
 
-/// Every HEARTBEAT a copter sends from `from` to `to` (simulated seconds),
+/// Every HEARTBEAT a vehicle sends from `from` to `to` (simulated seconds),
 /// with its time.
-fn heartbeats(c: &mut ArduCopter, from: f64, to: f64) -> Vec<(f64, MavState, bool)> {
+fn heartbeats(c: &mut dyn Vehicle, from: f64, to: f64) -> Vec<(f64, MavState, bool)> {
     let mut out = Vec::new();
     let mut t = from;
     while t < to {
@@ -73,12 +75,7 @@ fn heartbeats(c: &mut ArduCopter, from: f64, to: f64) -> Vec<(f64, MavState, boo
 
 #[test]
 fn a_copter_rebooted_on_the_ground_is_silent_then_boots_again() {
-    let home = GeoOrigin {
-        lat: 35.0,
-        lon: -111.0,
-        alt_m: 2000.0,
-    };
-    let mut c = ArduCopter::new(1, home, 900.0, 0.0).with_boot(Boot::ARDUPILOT);
+    let mut c = ArduCopter::new(1, HOME, 900.0, 0.0).with_boot(Boot::ARDUPILOT);
     let before = heartbeats(&mut c, 0.0, 30.0);
     assert!(before.last().unwrap().1 == MavState::MAV_STATE_STANDBY);
     c.inject_fault(VehicleFault::Reboot);
@@ -102,6 +99,48 @@ fn a_copter_rebooted_on_the_ground_is_silent_then_boots_again() {
         standby.0 >= 30.0 + COLD_BOOT_SILENT_S + Boot::ARDUPILOT.init_s - 0.05,
         "{standby:?}"
     );
+}
+
+const HOME: GeoOrigin = GeoOrigin {
+    lat: 35.0,
+    lon: -111.0,
+    alt_m: 2000.0,
+};
+
+#[test]
+fn px4_reboots_on_the_ground_and_falls_when_reset_in_the_air() {
+    let mut v = Px4::new(1, HOME, 900.0, 0.0).with_boot(Boot::PX4);
+    heartbeats(&mut v, 0.0, 20.0);
+    v.inject_fault(VehicleFault::Reboot);
+    let after = heartbeats(&mut v, 20.0, 30.0);
+    assert!(
+        (after[0].0 - (20.0 + COLD_BOOT_SILENT_S)).abs() < 0.05,
+        "{after:?}"
+    );
+    assert_eq!(after[0].1, MavState::MAV_STATE_BOOT);
+    // Armed and climbing, a reset takes it down.
+    let gcs = MavHeader {
+        system_id: 255,
+        component_id: 190,
+        sequence: 0,
+    };
+    let mut t = 40.0;
+    heartbeats(&mut v, 30.0, t);
+    for (cmd, p1) in [
+        (MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1.0),
+        (MavCmd::MAV_CMD_NAV_TAKEOFF, 0.0),
+    ] {
+        let mut p = [0.0; 7];
+        p[0] = p1;
+        p[6] = f32::NAN;
+        v.on_frame(0, &gcs, &command_long(1, cmd, p), t);
+        t += 0.5;
+        heartbeats(&mut v, t - 0.5, t);
+    }
+    heartbeats(&mut v, t, t + 5.0);
+    assert!(v.armed() && v.position().z > 1.0, "{:?}", v.position());
+    v.inject_fault(VehicleFault::Reboot);
+    assert!(!v.alive(), "a PX4 reset in the air falls");
 }
 
 #[test]

@@ -64,7 +64,7 @@ pub struct EmulateArgs {
     #[arg(long = "param", value_name = "NAME=VALUE")]
     params: Vec<String>,
     /// Inject a fault, T:INSTANCE:KIND[:ARG] in simulated seconds (repeatable):
-    /// die, battery:K (drains K times faster), gps, link:SECONDS, loss:PERCENT.
+    /// die, reboot (the autopilot resets), battery:K (drains K times faster), gps, link:SECONDS, loss:PERCENT.
     #[arg(long = "fault", value_name = "T:INSTANCE:KIND[:ARG]")]
     faults: Vec<String>,
     /// Also mirror every vehicle's frames to this ground-station endpoint, in

@@ -8,8 +8,8 @@
 //!   has a position. What lives in storage stays: parameters (ArduPilot's
 //!   EEPROM, PX4's parameter file) and the stored fence; the vehicle stands
 //!   where it stood with the battery it had.
-//! - A reset of an armed ArduPilot is a watchdog reset (the commanded
-//!   MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN is refused while armed): the board
+//! - A reset of an armed ArduPilot is a watchdog reset (a fault, not the
+//!   commanded MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN): the board
 //!   resets after 1 s without a pat of its independent watchdog
 //!   (libraries/AP_HAL_ChibiOS/hwdef/common/watchdog.h) and comes back armed
 //!   in the mode it flew, from the persistent data (`AP_HAL::Util::

@@ -282,5 +282,10 @@ mod tests {
         for f in &a {
             assert_eq!(SimFault::parse(&f.to_string()).unwrap(), *f);
         }
+        let reboots = (0..200)
+            .flat_map(|s| random(s, 3, 24))
+            .filter(|f| f.kind == SimFaultKind::Vehicle(FaultKind::Reboot))
+            .count();
+        assert!(reboots > 20, "{reboots} reboots drawn in 200 missions");
     }
 }

@@ -90,7 +90,7 @@ pub struct FleetSection {
     /// e.g. `"3" = "tcpout:127.0.0.1:5760"` for ArduPilot SITL instance 0).
     #[serde(default)]
     pub endpoints: std::collections::BTreeMap<String, String>,
-    /// Faults to inject, `T:DRONE:KIND[:ARG]` with KIND die, battery:K, gps,
+    /// Faults to inject, `T:DRONE:KIND[:ARG]` with KIND die, reboot, battery:K, gps,
     /// link:SECONDS or loss:PERCENT, T in simulated seconds from the start.
     #[serde(default)]
     pub faults: Vec<String>,
