@@ -24,6 +24,15 @@
 //!   velocity targets at 10 Hz (see `setpoints`).
 //! - Rtl, Land: NAV_RETURN_TO_LAUNCH, NAV_LAND (ArduCopter switches to RTL or
 //!   LAND), then wait for the landing and the automatic disarm.
+//! - Return at `alt_m`: above it (by more than [`RETURN_START_TOL_M`]),
+//!   GUIDED and a position target where the vehicle is at `alt_m`, wait
+//!   until it is down there, then plan again; at or below it, PARAM_SET
+//!   RTL_ALT to `alt_m` in centimetres, then as Rtl. ArduCopter's RTL
+//!   returns at the highest of RTL_ALT and the current altitude
+//!   (`ModeRTL::compute_return_target` in ArduCopter's mode_rtl.cpp; "If
+//!   the vehicle is flying higher than this value it will return at its
+//!   current altitude", RTL_ALT in Parameters.cpp): so it neither climbs
+//!   back to a larger RTL_ALT nor stays higher than `alt_m`.
 
 use mavlink::dialects::ardupilotmega::MavCmd;
 
@@ -37,12 +46,19 @@ use super::telemetry::VehicleState;
 /// Horizontal arrival tolerance of a multicopter go-to, m.
 const ARRIVAL_TOL_M: f64 = 2.0;
 
+/// How far above the altitude of an [`Intent::Return`] a multicopter may
+/// be and still return at once (RTL climbs to the return altitude from
+/// below; the descent ends within `watch::DESCENT_TOL_M`, less than this).
+pub(super) const RETURN_START_TOL_M: f64 = 1.0;
+
 /// Why a multicopter cannot fly `intent` (already as a multicopter flies
 /// it) now, if it cannot: the checks ArduCopter and PX4 plans share.
 pub(super) fn refuse(intent: &Intent, flying: bool) -> Option<&'static str> {
     match intent {
         Intent::Takeoff { .. } => None,
-        Intent::Rtl | Intent::Land => (!flying).then_some("already on the ground"),
+        Intent::Rtl | Intent::Return { .. } | Intent::Land => {
+            (!flying).then_some("already on the ground")
+        }
         _ => (!flying).then_some("not flying: take off first"),
     }
 }
@@ -74,6 +90,20 @@ pub(super) fn on_circle(lat: f64, lon: f64, alt_m: f64, radius_m: f64) -> Step {
 /// landing and the automatic disarm.
 pub(super) fn come_down(command: Command) -> Vec<Step> {
     vec![Step::mode_command(command), Step::Watch(Goal::Landed)]
+}
+
+/// True when a multicopter at `rel_alt_m` above home must come down before
+/// it returns at `alt_m`.
+pub(super) fn above_return(rel_alt_m: f64, alt_m: f64) -> bool {
+    rel_alt_m > alt_m + RETURN_START_TOL_M
+}
+
+/// NAV_RETURN_TO_LAUNCH, then wait for the landing.
+pub(super) fn rtl() -> Vec<Step> {
+    come_down(Command::long(
+        MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH,
+        [0.0; 7],
+    ))
 }
 
 /// DO_CHANGE_SPEED to `speed` m/s ground speed.
@@ -140,10 +170,93 @@ pub(super) fn plan(
             on_circle(lat, lon, alt_m, radius_m),
         ],
         Intent::Loiter { .. } => return Err("a multicopter loiter is an orbit"),
-        Intent::Rtl => come_down(Command::long(
-            MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH,
-            [0.0; 7],
-        )),
+        Intent::Rtl => rtl(),
+        Intent::Return { alt_m } => {
+            let p = state.fresh_position(now).ok_or("no position")?;
+            if above_return(p.rel_alt_m, alt_m) {
+                vec![
+                    Step::Mode(FlightMode::Guided),
+                    Step::Stream(Setpoints::goto(p.lat, p.lon, alt_m)),
+                    Step::Watch(Goal::Descended { alt_m }),
+                    Step::Replan,
+                ]
+            } else {
+                let mut steps = vec![Step::Param {
+                    name: "RTL_ALT",
+                    value: (alt_m * 100.0).round() as f32,
+                }];
+                steps.extend(rtl());
+                steps
+            }
+        }
         Intent::Land => come_down(Command::long(MavCmd::MAV_CMD_NAV_LAND, [0.0; 7])),
     })
+}
+
+#[cfg(test)]
+pub(super) mod tests {
+    use super::*;
+    use crate::autopilot::telemetry::Position;
+
+    /// A multicopter flying at `rel_alt_m` above a home 500 m above sea level.
+    pub(in crate::autopilot) fn flying_at(rel_alt_m: f64) -> VehicleState {
+        VehicleState {
+            armed: true,
+            position: Some(Position {
+                lat: 47.4,
+                lon: 8.5,
+                alt_amsl_m: 500.0 + rel_alt_m,
+                rel_alt_m,
+                vel_ned: [0.0; 3],
+                at: 0.0,
+            }),
+            ..Default::default()
+        }
+    }
+
+    const RETURN: Intent = Intent::Return { alt_m: 25.0 };
+
+    #[test]
+    fn a_return_from_an_orbit_band_comes_down_where_it_is_first() {
+        let steps = plan(RETURN, &flying_at(85.0), 0.0).unwrap();
+        assert_eq!(
+            steps,
+            vec![
+                Step::Mode(FlightMode::Guided),
+                Step::Stream(Setpoints::goto(47.4, 8.5, 25.0)),
+                Step::Watch(Goal::Descended { alt_m: 25.0 }),
+                Step::Replan,
+            ]
+        );
+    }
+
+    #[test]
+    fn down_there_rtl_alt_is_the_return_altitude_then_rtl() {
+        // Down (within the tolerance), or below it: RTL climbs to RTL_ALT.
+        for alt in [25.9, 25.0, 12.0] {
+            let steps = plan(RETURN, &flying_at(alt), 0.0).unwrap();
+            assert_eq!(
+                steps,
+                vec![
+                    Step::Param {
+                        name: "RTL_ALT",
+                        value: 2500.0,
+                    },
+                    Step::mode_command(Command::long(
+                        MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH,
+                        [0.0; 7],
+                    )),
+                    Step::Watch(Goal::Landed),
+                ],
+                "at {alt} m"
+            );
+        }
+    }
+
+    #[test]
+    fn a_return_on_the_ground_is_refused() {
+        let mut s = flying_at(0.0);
+        s.armed = false;
+        assert_eq!(plan(RETURN, &s, 0.0), Err("already on the ground"));
+    }
 }

@@ -24,6 +24,7 @@
 //!   through the leader bands below it and into the followers' top band on
 //!   the way (a fault campaign found a deposed leader 5.9 m from a loitering
 //!   one, Fig. 3 seed 838). Every RTL, the autopilot's own failsafes' too.
+//!   Return (a follower's return band) is flown as Rtl.
 //! - Land: DO_LAND_START, which needs a landing sequence in the mission
 //!   (FAILED without one).
 
@@ -107,7 +108,8 @@ pub(super) fn plan(
             Step::Mode(FlightMode::Takeoff),
             Step::Watch(Goal::Altitude { alt_m }),
         ],
-        Intent::Rtl => vec![Step::Mode(FlightMode::Rtl)],
+        // A plane returns in its own band (RTL_ALTITUDE -1, above).
+        Intent::Rtl | Intent::Return { .. } => vec![Step::Mode(FlightMode::Rtl)],
         Intent::Land if flying => vec![
             Step::mode_command(Command::long(MavCmd::MAV_CMD_DO_LAND_START, [0.0; 7])),
             Step::Watch(Goal::Landed),
@@ -158,4 +160,16 @@ pub(super) fn plan(
             ]
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::autopilot::arducopter::tests::flying_at;
+
+    #[test]
+    fn a_plane_flies_a_return_as_rtl() {
+        let steps = plan(Intent::Return { alt_m: 25.0 }, &flying_at(120.0), 0.0).unwrap();
+        assert_eq!(steps, vec![Step::Mode(FlightMode::Rtl)]);
+    }
 }

@@ -116,7 +116,7 @@ impl Adapter {
         }
         let ours = matches!(
             self.goal.as_ref().map(|g| g.intent),
-            Some(Intent::Rtl | Intent::Land)
+            Some(Intent::Rtl | Intent::Return { .. } | Intent::Land)
         );
         if let Some(m) = mode.filter(|m| m.is_failsafe_mode() && !ours) {
             if self.seen.mode.is_some() {

@@ -59,6 +59,15 @@ pub enum Intent {
     },
     /// Return to launch (multicopters land there).
     Rtl,
+    /// Return to launch at `alt_m` above home: a multicopter first comes
+    /// down to `alt_m` where it is (if it is above it), then returns at
+    /// that altitude and lands; a plane returns as for [`Intent::Rtl`].
+    /// The return band of a follower that leaves its sector
+    /// (`crate::drone::layers`).
+    Return {
+        /// Metres above home.
+        alt_m: f64,
+    },
     /// Land where it is.
     Land,
 }
@@ -77,6 +86,9 @@ impl Intent {
         let (place_alt, radius, speed) = match *self {
             Intent::Takeoff { alt_m } if !positive(alt_m) => {
                 return Err("takeoff altitude must be > 0 m")
+            }
+            Intent::Return { alt_m } if !positive(alt_m) => {
+                return Err("return altitude must be > 0 m")
             }
             Intent::GoTo {
                 lat,
@@ -99,7 +111,9 @@ impl Intent {
                 radius_m,
                 ..
             } => ((lat, lon, alt_m), Some(radius_m), None),
-            Intent::Takeoff { .. } | Intent::Rtl | Intent::Land => return Ok(()),
+            Intent::Takeoff { .. } | Intent::Return { .. } | Intent::Rtl | Intent::Land => {
+                return Ok(())
+            }
         };
         let (lat, lon, alt_m) = place_alt;
         if !place(lat, lon) {
@@ -162,6 +176,13 @@ mod tests {
         };
         assert!(goto.validate().is_err());
         assert!(Intent::Rtl.validate().is_ok());
+        assert!(Intent::Return { alt_m: 25.0 }.validate().is_ok());
+        for bad in [0.0, -5.0, f64::NAN, f64::INFINITY] {
+            assert_eq!(
+                Intent::Return { alt_m: bad }.validate(),
+                Err("return altitude must be > 0 m")
+            );
+        }
     }
 
     #[test]

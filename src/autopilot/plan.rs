@@ -18,7 +18,9 @@
 //!   the plan);
 //! - `Watch`: wait for the goal in the telemetry and say so once
 //!   (took off, arrived, orbiting, landed: `watch`);
-//! - `Replan`: build the plan again now that the telemetry says more.
+//! - `Replan`: build the plan again now that the telemetry says more (or
+//!   the vehicle is where the next part of the plan starts: the return
+//!   of `Intent::Return` after its descent); a go-to stream ends here.
 //!
 //! Every step before the first `Watch` runs under the plan's [`Patience`]:
 //! a "not yet" answer (`patience::judge`) is asked again after the
@@ -341,6 +343,10 @@ impl Adapter {
                 }
                 Flow::Replan if replans < 3 => {
                     replans += 1;
+                    if self.stream.as_ref().is_some_and(|s| s.is_goto()) {
+                        // The go-to stream ends with its plan.
+                        self.stream = None;
+                    }
                     self.start_plan(now);
                 }
                 Flow::Replan => {

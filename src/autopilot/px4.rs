@@ -18,12 +18,19 @@
 //!   (yaw to the centre), p4 = 0 (orbit forever), centre x/y, z AMSL: PX4's
 //!   orbit mode flies the circle at that speed and reports it.
 //! - Rtl, Land: NAV_RETURN_TO_LAUNCH, NAV_LAND; PX4 lands and disarms.
+//! - Return at `alt_m`: above it (as for ArduCopter), DO_REPOSITION where
+//!   the vehicle is at `alt_m`, wait until it is down there, then plan
+//!   again; at or below it, PARAM_SET RTL_RETURN_ALT to `alt_m` (metres),
+//!   then as Rtl. PX4's multicopter RTL returns at the highest of home +
+//!   RTL_RETURN_ALT and the current altitude (`RTL::computeReturnAltitude`
+//!   in PX4's navigator/rtl.cpp: `constrain(..., current, home +
+//!   RTL_RETURN_ALT)`, lower only inside the RTL_MIN_DIST cone at home).
 
 #![allow(deprecated)]
 
 use mavlink::dialects::ardupilotmega::{MavCmd, MavFrame};
 
-use super::arducopter::{arrive_at, come_down, on_circle, refuse};
+use super::arducopter::{above_return, arrive_at, come_down, on_circle, refuse, rtl};
 use super::commands::Command;
 use super::family::FlightMode;
 use super::intent::Intent;
@@ -126,13 +133,87 @@ pub(super) fn plan(
             ]
         }
         Intent::Loiter { .. } => return Err("a multicopter loiter is an orbit"),
-        Intent::Rtl => come_down(Command::long(
-            MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH,
-            [0.0; 7],
-        )),
+        Intent::Rtl => rtl(),
+        Intent::Return { alt_m } => {
+            let p = state.fresh_position(now).ok_or("no position")?;
+            if above_return(p.rel_alt_m, alt_m) {
+                vec![
+                    reposition(p.lat, p.lon, alt_m, -1.0)?,
+                    Step::Watch(Goal::Descended { alt_m }),
+                    Step::Replan,
+                ]
+            } else {
+                let mut steps = vec![Step::Param {
+                    name: "RTL_RETURN_ALT",
+                    value: alt_m as f32,
+                }];
+                steps.extend(rtl());
+                steps
+            }
+        }
         Intent::Land => come_down(Command::long(
             MavCmd::MAV_CMD_NAV_LAND,
             [0.0, 0.0, 0.0, NAN, NAN, NAN, NAN],
         )),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::autopilot::arducopter::tests::flying_at;
+
+    const RETURN: Intent = Intent::Return { alt_m: 25.0 };
+
+    #[test]
+    fn a_return_from_an_orbit_band_repositions_down_where_it_is_first() {
+        let steps = plan(RETURN, &flying_at(85.0), 0.0).unwrap();
+        assert_eq!(steps.len(), 3, "{steps:?}");
+        match &steps[0] {
+            Step::Command {
+                command:
+                    Command::Int {
+                        command: MavCmd::MAV_CMD_DO_REPOSITION,
+                        params,
+                        x,
+                        y,
+                        z,
+                        ..
+                    },
+                changes_mode: true,
+            } => {
+                assert_eq!(params[..3], [-1.0, 1.0, 0.0]);
+                assert!(params[3].is_nan(), "keeps its yaw");
+                assert_eq!((*x, *y), (474_000_000, 85_000_000), "where it is");
+                assert_eq!(*z, 525.0, "25 m above a home at 500 m");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(
+            steps[1..],
+            [Step::Watch(Goal::Descended { alt_m: 25.0 }), Step::Replan]
+        );
+    }
+
+    #[test]
+    fn down_there_rtl_return_alt_is_the_return_altitude_then_rtl() {
+        for alt in [25.9, 25.0, 12.0] {
+            let steps = plan(RETURN, &flying_at(alt), 0.0).unwrap();
+            assert_eq!(
+                steps,
+                vec![
+                    Step::Param {
+                        name: "RTL_RETURN_ALT",
+                        value: 25.0,
+                    },
+                    Step::mode_command(Command::long(
+                        MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH,
+                        [0.0; 7],
+                    )),
+                    Step::Watch(Goal::Landed),
+                ],
+                "at {alt} m"
+            );
+        }
+    }
 }

@@ -6,12 +6,20 @@ use crate::model::GeoOrigin;
 
 /// Seconds on the circle before an orbit counts as flown.
 const ON_CIRCLE_S: f64 = 3.0;
+/// How far above its target a descent counts as done, m.
+pub(crate) const DESCENT_TOL_M: f64 = 0.5;
 
 /// What a plan waits for at its end.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) enum Goal {
     /// Above `alt_m` less the tolerance: [`Event::TookOff`].
     Altitude {
+        /// Metres above home.
+        alt_m: f64,
+    },
+    /// At or below `alt_m` plus [`DESCENT_TOL_M`] (no event: a step on the
+    /// way, the return of [`crate::autopilot::Intent::Return`]).
+    Descended {
         /// Metres above home.
         alt_m: f64,
     },
@@ -68,6 +76,11 @@ impl Adapter {
             Goal::Altitude { alt_m } => {
                 if p.rel_alt_m >= alt_m - (0.05 * alt_m).max(0.5) {
                     self.events.push_back(Event::TookOff);
+                    return true;
+                }
+            }
+            Goal::Descended { alt_m } => {
+                if p.rel_alt_m <= alt_m + DESCENT_TOL_M {
                     return true;
                 }
             }

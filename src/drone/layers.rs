@@ -38,10 +38,26 @@
 //!   leader's vehicle may still loiter over the centre (a leader whose
 //!   companion or link failed, not its airframe), and its climb would cross
 //!   the bands of its neighbours' orbits.
+//! - A follower that leaves its sector in flight (its leader gave the
+//!   sector to another member, [`super::replace`]; or it gave up and
+//!   reported FAILED) returns home below every orbit band, in the return
+//!   band `fleet.follower_alt_m - fleet.separation_m` (25 m with the
+//!   defaults; [`return_alt_m`]): it comes down to that height where it is,
+//!   then returns to launch at it ([`Intent::Return`]). Without it, RTL
+//!   (which returns at the current altitude when that is above RTL_ALT or
+//!   RTL_RETURN_ALT) flies it home in its sector's band, head-on along the
+//!   track its replacement flies out on in the same band. Returns and
+//!   outbound transits and orbits are then a separation apart vertically;
+//!   two returns may share the band (they converge on home, where each
+//!   lands). When the return band would lie below [`RETURN_BAND_MIN_M`]
+//!   (10 m: trees and buildings under the track), the follower returns
+//!   with RTL as before. Leaders (planes) return with RTL in their own band
+//!   (ArduPlane's RTL_ALTITUDE -1, `crate::autopilot::arduplane`).
 //!
 //! Each drone computes its band from its own assignment: no message.
 
 use super::{Flight, Role};
+use crate::autopilot::Intent;
 use crate::model::mission::{
     follower_bands, leader_band_spacing_m, leader_bands as leader_band_count,
 };
@@ -91,6 +107,27 @@ pub fn top_leader_alt_m(flight: &Flight, coalitions: usize) -> f64 {
 pub fn follower_alt_m(flight: &Flight, coalition: usize, sector: usize, sectors: usize) -> f64 {
     let band = (coalition * sectors.max(1) + sector) % bands(flight);
     flight.follower_alt_m + band as f64 * flight.separation_m
+}
+
+/// The lowest return band, metres above home: below it a follower returns
+/// with RTL.
+pub const RETURN_BAND_MIN_M: f64 = 10.0;
+
+/// The return band, metres above home: a separation below the lowest
+/// follower band, `None` when that is below [`RETURN_BAND_MIN_M`].
+pub fn return_alt_m(flight: &Flight) -> Option<f64> {
+    let alt = flight.follower_alt_m - flight.separation_m;
+    (alt >= RETURN_BAND_MIN_M).then_some(alt)
+}
+
+/// How a drone of `role` that leaves its station in flight goes home: a
+/// follower in the return band ([`return_alt_m`]), a leader (or a follower
+/// without a return band) with RTL.
+pub fn leaving_intent(flight: &Flight, role: Role) -> Intent {
+    match (role, return_alt_m(flight)) {
+        (Role::Follower(_), Some(alt_m)) => Intent::Return { alt_m },
+        _ => Intent::Rtl,
+    }
 }
 
 #[cfg(test)]
@@ -152,6 +189,33 @@ mod tests {
             let top = top_leader_alt_m(&f, n);
             assert!(top <= f.leader_alt_m + crate::model::mission::LEADER_BAND_ROOM_M);
         }
+    }
+
+    #[test]
+    fn followers_return_a_separation_below_the_lowest_band() {
+        let f = flight();
+        assert_eq!(return_alt_m(&f), Some(25.0));
+        assert_eq!(
+            leaving_intent(&f, Role::Follower(3)),
+            Intent::Return { alt_m: 25.0 }
+        );
+        assert_eq!(leaving_intent(&f, Role::Leader(0)), Intent::Rtl);
+        // Every band a separation above the return band.
+        for s in 0..bands(&f) {
+            assert!(follower_alt_m(&f, 0, s, bands(&f)) - 25.0 >= f.separation_m);
+        }
+        // Too low: RTL as before.
+        let low = Flight {
+            follower_alt_m: 20.0,
+            ..flight()
+        };
+        assert_eq!(return_alt_m(&low), None);
+        assert_eq!(leaving_intent(&low, Role::Follower(0)), Intent::Rtl);
+        let edge = Flight {
+            follower_alt_m: 25.0,
+            ..flight()
+        };
+        assert_eq!(return_alt_m(&edge), Some(RETURN_BAND_MIN_M));
     }
 
     #[test]

@@ -604,7 +604,7 @@ impl Drone {
     /// The vehicle will not fly what the drone needs (refused for good, or
     /// still "not yet" at the takeoff deadline): report FAILED, so that the
     /// leader recruits another follower (or the members succeed a leader),
-    /// and bring a flying vehicle home.
+    /// and bring a flying vehicle home (a follower in the return band).
     fn give_up(&mut self, why: &str) {
         if matches!(
             self.phase,
@@ -615,7 +615,9 @@ impl Drone {
         tracing::warn!(role = ?self.role, phase = ?self.phase, why, "reporting FAILED");
         self.phase = Phase::Failed;
         if self.airborne {
-            self.intents.push(Intent::Rtl);
+            // A follower below the orbits, a leader with RTL (`layers`).
+            self.intents
+                .push(layers::leaving_intent(&self.flight, self.role));
         }
     }
 

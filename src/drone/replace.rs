@@ -10,7 +10,6 @@
 use std::collections::BTreeMap;
 
 use super::{Drone, Phase};
-use crate::autopilot::Intent;
 use crate::coalition::instance::Coalition;
 use crate::coalition::protocol::auction_leader::AuctionLeader;
 use crate::coalition::protocol::{Leader, Machine, Message, Time, Timing, Transmit};
@@ -21,7 +20,8 @@ pub const MEMBER_SILENT_S: f64 = 10.0;
 impl Drone {
     /// A member its leader replaced (dropped while it was silent, its
     /// sector given to another follower, [`super::succession::Watch::replaced`])
-    /// leaves: it returns to launch, so that one follower holds the sector.
+    /// leaves: it returns to launch in the return band below every orbit
+    /// ([`super::layers`]), so that one follower holds the sector.
     pub(super) fn leave_if_replaced(&mut self, now: Time) {
         let Some(a) = self.station else { return };
         if self.leads.is_some()
@@ -36,14 +36,15 @@ impl Drone {
             coalition = a.leader,
             sector = a.sector,
             t = now.secs(),
-            "the leader gave this sector to another member; returning to launch"
+            "the leader gave this sector to another member; returning to launch below the orbits"
         );
         self.watch = None;
         match self.phase {
             Phase::Failed => self.before_lost = Some(Phase::Returning),
             _ => self.phase = Phase::Returning,
         }
-        self.intents.push(Intent::Rtl);
+        self.intents
+            .push(super::layers::leaving_intent(&self.flight, self.role));
     }
 }
 
@@ -235,5 +236,87 @@ impl Roster {
             self.replaced += 1;
         }
         failed
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::succession::{RosterEntry, RosterMsg, Watch};
+    use super::super::{Flight, Role};
+    use super::*;
+    use crate::autopilot::Intent;
+    use crate::coalition::instance::Instance;
+    use crate::coalition::protocol::messages::Assign;
+    use crate::model::Mission;
+
+    const S: u64 = 1_000_000;
+
+    /// Follower 3 orbiting sector 1 of coalition 0, the default bands.
+    fn member() -> Drone {
+        let text = include_str!("../../tests/missions/gcs_small.toml");
+        let mission = Mission::parse(text, std::path::Path::new("gcs_small.toml")).unwrap();
+        let instance = Instance::generate(&mission, mission.mission.seed);
+        let flight = Flight {
+            follower_alt_m: 40.0,
+            orbit_speed_mps: 5.0,
+            leader_alt_m: 120.0,
+            leader_loiter_radius_m: 80.0,
+            takeoff_deadline_s: 60.0,
+            separation_m: 15.0,
+        };
+        let timing = Timing::from_section(&mission.protocol);
+        let mut d = Drone::new(Role::Follower(3), &instance, timing, flight, Time(0));
+        d.station = Some(Assign {
+            leader: 0,
+            follower: 3,
+            seq: 1,
+            sector: 1,
+            x_m: 100.0,
+            y_m: 50.0,
+            orbit_radius_m: 30.0,
+        });
+        d.airborne = true;
+        d.phase = Phase::Orbiting;
+        d
+    }
+
+    fn roster(epoch: u32, follower: usize) -> RosterMsg {
+        RosterMsg {
+            coalition: 0,
+            epoch,
+            members: vec![RosterEntry {
+                follower,
+                sector: 1,
+                battery_s: None,
+            }],
+        }
+    }
+
+    #[test]
+    fn a_replaced_member_returns_in_the_return_band_below_the_orbits() {
+        let mut d = member();
+        let mut w = Watch::new(0, 3, Time(0));
+        w.roster(&roster(5, 3), Time(S));
+        d.watch = Some(w.clone());
+        d.leave_if_replaced(Time(2 * S));
+        assert_eq!(d.poll_intent(), None, "still its sector's holder");
+        w.roster(&roster(6, 8), Time(3 * S));
+        d.watch = Some(w);
+        d.leave_if_replaced(Time(4 * S));
+        assert_eq!(d.phase(), Phase::Returning);
+        // 40 m less a separation of 15 m: below the lowest orbit band.
+        assert_eq!(d.poll_intent(), Some(Intent::Return { alt_m: 25.0 }));
+        assert_eq!(d.poll_intent(), None);
+    }
+
+    #[test]
+    fn a_follower_that_gives_up_in_flight_returns_in_the_return_band() {
+        let mut d = member();
+        d.handle_vehicle(&crate::autopilot::Event::IntentRejected {
+            intent: Intent::Land,
+            reason: "test",
+        });
+        assert_eq!(d.phase(), Phase::Failed);
+        assert_eq!(d.poll_intent(), Some(Intent::Return { alt_m: 25.0 }));
     }
 }
