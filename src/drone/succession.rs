@@ -150,7 +150,11 @@ impl Watch {
     }
 
     /// A roster from the coalition's leader at `now`: kept when its epoch
-    /// is not below the one held; it shows the leader alive.
+    /// is not below the one held; it shows the leader's companion alive,
+    /// not its vehicle: a leader whose status said it failed stays lost
+    /// until a status says otherwise (Fig. 3 seed 12: a leader whose
+    /// vehicle died at 3 s kept broadcasting rosters, and nobody took
+    /// over the coalition or replaced its members).
     pub fn roster(&mut self, r: &RosterMsg, now: Time) {
         if r.coalition != self.coalition {
             return;
@@ -160,7 +164,6 @@ impl Watch {
             self.roster = Some(r.clone());
             self.roster_at = now;
             self.last_heard = now;
-            self.lost_at = None;
         }
     }
 
