@@ -255,6 +255,12 @@ impl Tracker {
         (0..self.coalitions).all(|k| done[k] || (heard[k] && !alive[k]))
     }
 
+    /// How many places the mission has, every coalition's sectors (a
+    /// coalition nobody leads included).
+    pub fn places(&self) -> usize {
+        self.places
+    }
+
     /// Members per coalition among the places flown now.
     pub fn members(&self) -> Vec<usize> {
         let mut members = vec![0usize; self.coalitions];
@@ -340,6 +346,8 @@ pub struct RunReport {
     pub coverage: Vec<(f64, f64)>,
     /// Members per coalition at the end.
     pub members: Vec<usize>,
+    /// Places of the mission (every coalition's sectors).
+    pub places: usize,
     /// Places covered, as flown.
     pub flown: Vec<Assigned>,
     /// Straight-line pad-to-place distance of the flown assignment, metres.
@@ -408,7 +416,7 @@ impl RunReport {
         s += &format!(
             "coverage: {} of {} places; members per coalition {:?}\n",
             self.flown.len(),
-            self.members.iter().sum::<usize>().max(self.flown.len()),
+            self.places,
             self.members
         );
         s += &format!(

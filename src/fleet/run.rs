@@ -346,6 +346,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
         wall_s: wall.elapsed().as_secs_f64(),
         coverage: tracker.coverage.clone(),
         members,
+        places: tracker.places(),
         flown_assignment_m: assignment.total_distance(&reported),
         centralized_m: centralized.total_distance(&reported),
         flown,

@@ -129,6 +129,7 @@ pub fn simulate(
         wall_s: wall.elapsed().as_secs_f64(),
         coverage: t.coverage.clone(),
         members,
+        places: t.places(),
         flown_assignment_m: assignment.total_distance(&reported),
         centralized_m: centralized.total_distance(&reported),
         flown: flown.clone(),
