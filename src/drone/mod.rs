@@ -6,10 +6,12 @@
 //! companion's driver feeds it swarm messages, vehicle events and time, and
 //! sends what it emits: swarm transmits and intents for the autopilot
 //! adapter ([`crate::autopilot`]). Leaders replace failed members
-//! ([`replace`]); members succeed a failed leader ([`succession`]).
+//! ([`replace`]); members succeed a failed leader ([`succession`]); a spare
+//! takes over a coalition nobody leads ([`orphan`]).
 
 pub mod fence;
 pub mod layers;
+pub mod orphan;
 pub mod replace;
 pub mod status;
 pub mod succession;
@@ -154,6 +156,8 @@ pub struct Drone {
     held_proposal: Option<Message>,
     /// The last time the drone was given.
     last_now: Time,
+    /// A follower's view of which coalitions are led ([`orphan`]).
+    orphans: Option<orphan::Orphans>,
 }
 
 impl Drone {
@@ -228,6 +232,10 @@ impl Drone {
             live: matches!(role, Role::Leader(_)),
             held_proposal: None,
             last_now: now,
+            orphans: match role {
+                Role::Follower(j) => Some(orphan::Orphans::new(instance, j, now)),
+                Role::Leader(_) => None,
+            },
         };
         if let Role::Leader(_) = role {
             // Leaders fly to the fire at once and form their coalition
@@ -263,6 +271,7 @@ impl Drone {
     /// A swarm message arrived at `now`.
     pub fn handle_swarm(&mut self, msg: &Message, now: Time) {
         self.last_now = now;
+        self.orphans_hear(msg, now);
         if self.leads.is_some() {
             // A successor negotiates only its recruitment rounds.
             if let Some(r) = &mut self.round {
@@ -365,6 +374,7 @@ impl Drone {
             Machinery::Follower(m) => m.handle_timeout(now),
         }
         self.check_leader(now);
+        self.check_orphans(now);
         if now >= self.next_check {
             self.next_check = Time(now.0 + 1_000_000);
             if self.phase != Phase::Failed {
@@ -466,6 +476,7 @@ impl Drone {
         now: Time,
     ) {
         self.last_now = now;
+        self.orphans_status(from, phase, station, now);
         match from {
             Addr::Follower(j) => {
                 let led = self.led();
@@ -508,7 +519,11 @@ impl Drone {
         let r = self.round.as_ref().and_then(|r| r.poll_timeout());
         let check = self.roster.as_ref().map(|_| self.next_check);
         let succession = self.succession_timeout();
-        [m, r, check, succession].into_iter().flatten().min()
+        let orphans = self.orphans_timeout();
+        [m, r, check, succession, orphans]
+            .into_iter()
+            .flatten()
+            .min()
     }
 
     /// Next intent for the autopilot adapter.

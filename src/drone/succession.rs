@@ -207,6 +207,10 @@ impl Drone {
         if from != Addr::Leader(r.coalition as u16) {
             return;
         }
+        if let Some(o) = &mut self.orphans {
+            let members: Vec<usize> = r.members.iter().map(|e| e.follower).collect();
+            o.roster(r.coalition, r.epoch, &members, now);
+        }
         if self.led() == Some(r.coalition) {
             if r.epoch >= self.epoch {
                 self.stand_down(r, now);
@@ -244,6 +248,7 @@ impl Drone {
                 let mut w = Watch::new(r.coalition, j, now);
                 w.roster(r, now);
                 self.watch = Some(w);
+                self.orphan_claim_lost(now);
             }
         }
     }
