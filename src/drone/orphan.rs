@@ -38,6 +38,7 @@
 
 use std::collections::BTreeMap;
 
+use super::succession::RosterMsg;
 use super::{Drone, Phase, Role, PROPOSE_AFTER_S};
 use crate::autopilot::Intent;
 use crate::coalition::instance::Instance;
@@ -82,12 +83,19 @@ pub struct Orphans {
     me: usize,
     /// Per coalition: when it was last heard led.
     led_at: Vec<Time>,
-    /// Per coalition: the highest roster epoch heard.
+    /// Per coalition: the highest roster epoch heard, and that roster's
+    /// (sector, follower) pairs.
     epoch: Vec<u32>,
+    listed: Vec<Vec<(usize, usize)>>,
     /// `eligible[j][k]`: follower `j` may join coalition `k` (fire report).
     eligible: Vec<Vec<bool>>,
     peers: BTreeMap<usize, Peer>,
     engaged_at: Option<Time>,
+    /// Coalitions this follower was not eligible for at its turn: out of
+    /// line for them.
+    out: Vec<bool>,
+    /// When to look again ([`Orphans::check`]).
+    wake: Time,
     /// The coalition this follower took over, while it leads it.
     pub(super) took: Option<usize>,
 }
@@ -100,11 +108,14 @@ impl Orphans {
             me,
             led_at: vec![Time(now.0 + secs(PROPOSE_AFTER_S)); c],
             epoch: vec![0; c],
+            listed: vec![Vec::new(); c],
             eligible: (0..inst.followers().len())
                 .map(|j| (0..c).map(|k| inst.eligible(j, k)).collect())
                 .collect(),
             peers: BTreeMap::new(),
             engaged_at: None,
+            out: vec![false; c],
+            wake: now,
             took: None,
         }
     }
@@ -116,13 +127,17 @@ impl Orphans {
         }
     }
 
-    /// A roster for `k` of `epoch` naming `members` at `now`.
-    pub fn roster(&mut self, k: usize, epoch: u32, members: &[usize], now: Time) {
+    /// A roster at `now`.
+    pub fn roster(&mut self, r: &RosterMsg, now: Time) {
+        let k = r.coalition;
         self.led(k, now);
-        if let Some(e) = self.epoch.get_mut(k) {
-            *e = (*e).max(epoch);
+        if let (Some(e), Some(l)) = (self.epoch.get_mut(k), self.listed.get_mut(k)) {
+            if r.epoch >= *e {
+                *e = r.epoch;
+                *l = r.members.iter().map(|m| (m.sector, m.follower)).collect();
+            }
         }
-        for &j in members {
+        for j in r.members.iter().map(|m| m.follower) {
             if let Some(p) = self.peers.get_mut(&j) {
                 p.committed = true;
             } else {
@@ -192,23 +207,54 @@ impl Orphans {
         ))
     }
 
-    /// The first coalition among those `mine` says this follower may join
-    /// whose turn has come at `now`.
-    pub fn due(&self, now: Time, mine: impl Fn(usize) -> bool) -> Option<usize> {
+    /// The first coalition whose turn has come at `now`, among those this
+    /// follower is not out of line for.
+    pub fn due(&self, now: Time) -> Option<usize> {
         (0..self.led_at.len())
-            .find(|&k| mine(k) && self.takeover_at(k, now).is_some_and(|t| now >= t))
+            .find(|&k| !self.out[k] && self.takeover_at(k, now).is_some_and(|t| now >= t))
     }
 
-    /// The next takeover time among the coalitions `mine` allows.
-    pub fn next(&self, now: Time, mine: impl Fn(usize) -> bool) -> Option<Time> {
+    /// This follower was not eligible for `k` at its turn: it stays out of
+    /// line for `k` (the mission time left only shrinks).
+    pub fn pass(&mut self, k: usize) {
+        if let Some(o) = self.out.get_mut(k) {
+            *o = true;
+        }
+    }
+
+    /// The coalition whose turn has come at `now`, looked at no earlier
+    /// than the last look said (the spares' statuses that move a rank
+    /// arrive every second; the look costs a pass over them).
+    pub fn check(&mut self, now: Time) -> Option<usize> {
+        if now < self.wake {
+            return None;
+        }
+        let due = self.due(now);
+        if due.is_none() {
+            self.wake = self.next(now).unwrap_or(Time(u64::MAX));
+        }
+        due
+    }
+
+    /// When [`Orphans::check`] next has something to do.
+    pub fn wake(&self) -> Time {
+        self.wake
+    }
+
+    /// The next takeover time.
+    pub fn next(&self, now: Time) -> Option<Time> {
         (0..self.led_at.len())
-            .filter(|&k| mine(k))
+            .filter(|&k| !self.out[k])
             .filter_map(|k| self.takeover_at(k, now))
             .min()
     }
 
-    /// Followers heard holding a sector of `k` at `now`: (sector, follower),
-    /// the lower follower index when two report the same sector.
+    /// Followers holding a sector of `k` at `now`, as (sector, follower):
+    /// those whose fresh status says so (the lower follower index when two
+    /// report the same sector), then those the newest roster of `k` names
+    /// for a sector still free, unless their last status says they left or
+    /// hold another sector (a member on its way may not have been heard
+    /// for a while: a burst of loss).
     pub fn members(&self, k: usize, now: Time) -> Vec<(usize, usize)> {
         let mut by_sector: BTreeMap<usize, usize> = BTreeMap::new();
         for (&j, p) in &self.peers {
@@ -217,6 +263,16 @@ impl Orphans {
                     by_sector.entry(s).or_insert(j);
                 }
             }
+        }
+        for &(s, j) in self.listed.get(k).into_iter().flatten() {
+            let left = self
+                .peers
+                .get(&j)
+                .is_some_and(|p| p.gone || p.station.is_some_and(|st| st != (k, s)));
+            if j == self.me || left || by_sector.values().any(|&h| h == j) {
+                continue;
+            }
+            by_sector.entry(s).or_insert(j);
         }
         by_sector.into_iter().collect()
     }
@@ -274,20 +330,16 @@ impl Drone {
             && self.orphans.as_ref().is_some_and(|o| o.free(self.last_now))
     }
 
-    /// The coalitions this follower, as its vehicle is now, may join with
-    /// the mission time left at `now`.
-    fn eligible_now(&self, now: Time) -> Vec<bool> {
-        let super::Machinery::Follower(m) = &self.machine else {
-            return vec![false; self.coalitions.len()];
+    /// True when this follower, as its vehicle is now, may join coalition
+    /// `k` for the mission time left at `now`.
+    fn eligible_now(&self, k: usize, now: Time) -> bool {
+        let (super::Machinery::Follower(m), Some(co)) = (&self.machine, self.coalitions.get(k))
+        else {
+            return false;
         };
-        self.coalitions
-            .iter()
-            .map(|co| {
-                let mut req = co.requirement.clone();
-                req.mission_time_s = (req.mission_time_s - now.secs()).max(0.0);
-                req.feasible(m.me(), co.centre)
-            })
-            .collect()
+        let mut req = co.requirement.clone();
+        req.mission_time_s = (req.mission_time_s - now.secs()).max(0.0);
+        req.feasible(m.me(), co.centre)
     }
 
     /// When a spare next needs to look at the orphans.
@@ -295,9 +347,10 @@ impl Drone {
         if !self.spare() {
             return None;
         }
-        let o = self.orphans.as_ref()?;
-        let mine = self.eligible_now(self.last_now);
-        o.next(self.last_now, |k| mine[k])
+        self.orphans
+            .as_ref()
+            .map(|o| o.wake())
+            .filter(|t| *t != Time(u64::MAX))
     }
 
     /// A spare takes over an orphaned coalition when its turn has come.
@@ -305,11 +358,15 @@ impl Drone {
         if !self.spare() {
             return;
         }
-        let mine = self.eligible_now(now);
-        let Some(k) = self.orphans.as_ref().and_then(|o| o.due(now, |k| mine[k])) else {
-            return;
-        };
-        self.take_orphan(k, now);
+        while let Some(k) = self.orphans.as_mut().and_then(|o| o.check(now)) {
+            if self.eligible_now(k, now) {
+                self.take_orphan(k, now);
+                return;
+            }
+            if let Some(o) = &mut self.orphans {
+                o.pass(k);
+            }
+        }
     }
 
     fn take_orphan(&mut self, k: usize, now: Time) {
@@ -407,6 +464,23 @@ mod tests {
         Instance::generate(&mission, mission.mission.seed)
     }
 
+    fn roster(k: usize, epoch: u32, members: &[(usize, usize)]) -> RosterMsg {
+        RosterMsg {
+            coalition: k,
+            epoch,
+            members: members
+                .iter()
+                .map(
+                    |&(sector, follower)| crate::drone::succession::RosterEntry {
+                        follower,
+                        sector,
+                        battery_s: None,
+                    },
+                )
+                .collect(),
+        }
+    }
+
     /// Followers of `inst` eligible for coalition `k`, by index.
     fn eligible(inst: &Instance, k: usize) -> Vec<usize> {
         (0..inst.followers().len())
@@ -434,7 +508,7 @@ mod tests {
         // One committed (a sector in its status), one in a roster, one
         // gone: none of them is a spare.
         o.follower(a, Phase::Transit, Some((1, 0)), Time(20 * S));
-        o.roster(2, 1, &[b], Time(20 * S));
+        o.roster(&roster(2, 1, &[(0, b)]), Time(20 * S));
         o.follower(c, Phase::Failed, None, Time(20 * S));
         assert_eq!(o.rank(0, Time(21 * S)), 0);
         // A committed follower stays committed even without a sector.
@@ -467,17 +541,21 @@ mod tests {
             o.follower(first, Phase::Negotiating, None, Time(30 * S));
             o.follower(second, Phase::Negotiating, None, Time(30 * S));
         }
-        let all = |_| true;
-        assert_eq!(a.due(Time(44 * S), all), None);
-        assert_eq!(a.due(Time(45 * S), all), Some(0), "coalition 0 first");
+        assert_eq!(a.due(Time(44 * S)), None);
+        assert_eq!(a.due(Time(45 * S)), Some(0), "coalition 0 first");
+        // Not eligible for 0 at its turn: out of line for it.
+        a.pass(0);
+        assert_eq!(a.due(Time(45 * S)), Some(1));
         // Second in line for every coalition: 3 s later.
         assert_eq!(b.takeover_at(1, Time(40 * S)), Some(Time(48 * S)));
         // The first one's roster for 1 reaches the second: 1 is led, its
         // silence starts again, and the taker counts as committed.
-        b.roster(1, 1, &[], Time(46 * S));
+        b.roster(&roster(1, 1, &[]), Time(46 * S));
         b.follower(first, Phase::Transit, Some((1, 2)), Time(46 * S));
         assert_eq!(b.takeover_at(1, Time(47 * S)), Some(Time(86 * S)));
-        assert_eq!(b.due(Time(48 * S), |k| k == 1), None);
+        b.pass(0);
+        b.pass(2);
+        assert_eq!(b.due(Time(48 * S)), None);
         // Any sign of the leader starts the silence again.
         b.led(2, Time(10 * S));
         let before = b.takeover_at(2, Time(47 * S));
@@ -487,6 +565,23 @@ mod tests {
         assert_eq!(b.members(1, Time(47 * S)), vec![(2, first)]);
         assert_eq!(b.members(1, Time(57 * S)), vec![], "stale");
         assert_eq!(b.epoch(1), 1);
+    }
+
+    #[test]
+    fn the_taker_adopts_the_members_of_the_newest_roster_it_heard() {
+        let inst = instance();
+        let mut o = Orphans::new(&inst, 9, Time(0));
+        o.roster(&roster(0, 2, &[(0, 4), (1, 5), (2, 6)]), Time(8 * S));
+        // An older roster changes nothing.
+        o.roster(&roster(0, 1, &[(0, 7)]), Time(9 * S));
+        // 4 unheard since (on its way, a burst of loss): still a member;
+        // 5 reports it failed; 6 reports another coalition's sector; 3,
+        // not in the roster, reports sector 1.
+        o.follower(5, Phase::Failed, Some((0, 1)), Time(50 * S));
+        o.follower(6, Phase::Transit, Some((1, 2)), Time(50 * S));
+        o.follower(3, Phase::Orbiting, Some((0, 1)), Time(50 * S));
+        assert_eq!(o.members(0, Time(55 * S)), vec![(0, 4), (1, 3)]);
+        assert_eq!(o.epoch(0), 2);
     }
 
     #[test]

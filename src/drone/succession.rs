@@ -208,8 +208,7 @@ impl Drone {
             return;
         }
         if let Some(o) = &mut self.orphans {
-            let members: Vec<usize> = r.members.iter().map(|e| e.follower).collect();
-            o.roster(r.coalition, r.epoch, &members, now);
+            o.roster(r, now);
         }
         if self.led() == Some(r.coalition) {
             if r.epoch >= self.epoch {
