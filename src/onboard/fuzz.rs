@@ -219,9 +219,15 @@ impl Node {
 /// check every invariant (see the module's Panics).
 pub fn feed_swarm<D: AsRef<[u8]>>(datagrams: &[D]) -> FeedReport {
     let mut nodes = NODES.map(Node::new);
-    // A bystander (system 250, outside the fleet) hears what the nodes send.
-    let mut air = SwarmEndpoint::new(key(), SwarmIds::new(LEADERS), 250)
-        .with_shape(FleetShape::of(&fleet().1));
+    // A bystander (system 250, outside the fleet) hears what each node
+    // sends: one per node, since the nodes do not hear each other (a
+    // follower that hears nothing of its coalition's leader takes the
+    // coalition over, src/drone/orphan.rs; a bystander that heard the
+    // leader's newer roster rightly refuses its frames).
+    let mut air = [0, 1].map(|_| {
+        SwarmEndpoint::new(key(), SwarmIds::new(LEADERS), 250)
+            .with_shape(FleetShape::of(&fleet().1))
+    });
     let mut report = FeedReport::default();
     let mut now = 0.0f64;
     for d in datagrams {
@@ -230,13 +236,13 @@ pub fn feed_swarm<D: AsRef<[u8]>>(datagrams: &[D]) -> FeedReport {
         report.datagrams += 1;
         report.bytes += d.len() as u64;
         for (i, n) in nodes.iter_mut().enumerate() {
-            n.step(now, &mut air, &mut report.sent);
+            n.step(now, &mut air[i], &mut report.sent);
             for item in n.bare.receive(d, stamp(now)) {
                 assert_fleet_sends(&item);
                 report.handed[i] += 1;
             }
             n.companion.handle_swarm(d, now);
-            n.drain(now, &mut air, &mut report.sent);
+            n.drain(now, &mut air[i], &mut report.sent);
             check_counts(&n.companion.counters(), report.bytes, "companion");
             let b = n.bare.counters();
             check_counts(&b, report.bytes, "endpoint");
@@ -248,28 +254,30 @@ pub fn feed_swarm<D: AsRef<[u8]>>(datagrams: &[D]) -> FeedReport {
         }
     }
     let end = now + 2.0;
-    for n in &mut nodes {
-        n.step(end, &mut air, &mut report.sent);
+    for (n, a) in nodes.iter_mut().zip(&mut air) {
+        n.step(end, a, &mut report.sent);
     }
     for (i, n) in nodes.iter().enumerate() {
         report.nodes[i] = n.companion.counters();
     }
     report.sim_s = end;
-    let a = air.counters();
+    let c = air.map(|a| a.counters());
     assert_eq!(
         (
-            a.verify.accepted,
-            a.deframe.total_bad(),
-            a.deframe.garbage_bytes
+            c.iter().map(|a| a.verify.accepted).sum::<u64>(),
+            c.iter().map(|a| a.deframe.total_bad()).sum::<u64>(),
+            c.iter().map(|a| a.deframe.garbage_bytes).sum::<u64>()
         ),
         (report.sent, 0, 0),
-        "every datagram a companion sent is one genuine frame: {a:?}"
+        "every datagram a companion sent is one genuine frame: {c:?}"
     );
-    assert_eq!(
-        (a.undecodable, a.out_of_range),
-        (0, 0),
-        "what a companion sends is in range: {a:?}"
-    );
+    for a in &c {
+        assert_eq!(
+            (a.undecodable, a.out_of_range),
+            (0, 0),
+            "what a companion sends is in range: {a:?}"
+        );
+    }
     report
 }
 
