@@ -229,6 +229,9 @@ impl Drone {
         if from != Addr::Leader(r.coalition as u16) {
             return;
         }
+        if let Some(o) = &mut self.orphans {
+            o.roster(r, now);
+        }
         if self.led() == Some(r.coalition) {
             if r.epoch >= self.epoch {
                 self.stand_down(r, now);
@@ -266,6 +269,7 @@ impl Drone {
                 let mut w = Watch::new(r.coalition, j, now);
                 w.roster(r, now);
                 self.watch = Some(w);
+                self.orphan_claim_lost(now);
             }
         }
     }
