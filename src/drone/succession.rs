@@ -152,9 +152,8 @@ impl Watch {
     /// A roster from the coalition's leader at `now`: kept when its epoch
     /// is not below the one held; it shows the leader's companion alive,
     /// not its vehicle: a leader whose status said it failed stays lost
-    /// until a status says otherwise (Fig. 3 seed 12: a leader whose
-    /// vehicle died at 3 s kept broadcasting rosters, and nobody took
-    /// over the coalition or replaced its members).
+    /// until a status says otherwise (a leader whose vehicle died keeps
+    /// broadcasting rosters from its companion).
     pub fn roster(&mut self, r: &RosterMsg, now: Time) {
         if r.coalition != self.coalition {
             return;
@@ -508,6 +507,20 @@ mod tests {
         w.roster(&successor, Time(16 * S));
         assert!(w.replaced(1), "late: a successor holds the sector");
         assert!(!w.replaced(0));
+    }
+
+    #[test]
+    fn a_failed_leaders_rosters_do_not_make_it_alive() {
+        let mut w = Watch::new(0, 3, Time(0));
+        w.roster(&roster(2, &[(3, Some(600.0))]), Time(S));
+        w.heard(Phase::Failed, Time(2 * S));
+        let at = w.takeover_at().expect("in the roster");
+        // Its companion still broadcasts rosters: the vehicle is still lost.
+        w.roster(&roster(2, &[(3, Some(600.0))]), Time(3 * S));
+        assert_eq!(w.takeover_at(), Some(at));
+        // A status that says it flies again does.
+        w.heard(Phase::Loitering, Time(4 * S));
+        assert!(w.takeover_at().unwrap() > at);
     }
 
     #[test]
