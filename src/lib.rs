@@ -33,14 +33,15 @@
 //!   dialect, the codec between negotiation messages and swarm frames, and
 //!   MAVLink 2 signing of the swarm link.
 //! - [`emulator`]: the vehicle emulator's pure core (multicopter and
-//!   fixed-wing physics, battery, the boot timeline, the ArduCopter,
+//!   fixed-wing physics, battery, the boot timeline and reboots, the ArduCopter,
 //!   ArduPlane and PX4 personalities: modes, arming checks, commands, acks,
 //!   parameters, streams), stepped in simulated time.
 //! - [`autopilot`]: the companion's autopilot adapter: intents to MAVLink for
 //!   ArduCopter, ArduPlane and PX4, telemetry to a vehicle state, pure.
 //! - [`drone`]: a drone's onboard logic, pure: its negotiation machine, the
 //!   intents that follow from it, member replacement, leader succession,
-//!   its altitude band and the fence it gives its autopilot.
+//!   the takeover of a coalition nobody leads, its altitude band (and the
+//!   return band below the orbits) and the fence it gives its autopilot.
 //! - [`onboard`]: a drone's companion as a sans-IO machine: adapter, drone,
 //!   status timer and the swarm endpoint (sign, verify, deframe, decode),
 //!   frames in and out with `now` a parameter, so a simulation can step it
@@ -49,7 +50,8 @@
 //! - [`companion`]: its tokio driver, the onboard program: the autopilot
 //!   link, the swarm socket and the clock.
 //! - [`fleet`]: `firewatch run`: emulated fleet, the tokio driver of the
-//!   [`medium`] and companions on loopback, the coverage tracker, tlogs and the report.
+//!   [`medium`] and companions on loopback, the coverage tracker, its
+//!   progress snapshots, tlogs and the report.
 //! - [`emulate`]: its IO shell: tokio tasks serving each vehicle on the ports
 //!   SITL uses.
 //! - [`report`]: pictures (PNG and SVG), GeoJSON and JSON results.
