@@ -208,8 +208,19 @@ impl Orphans {
     }
 
     /// The first coalition whose turn has come at `now`, among those this
-    /// follower is not out of line for.
+    /// follower is not out of line for. Only while it hears other
+    /// followers: a follower that hears nobody at all more likely lost its
+    /// own radio than a coalition its leader, and would lead nobody (a
+    /// lone follower beside a GCS, as in tests/interop_pymavlink_fence.rs,
+    /// would fly off to a sector).
     pub fn due(&self, now: Time) -> Option<usize> {
+        if !self
+            .peers
+            .iter()
+            .any(|(&j, p)| j != self.me && self.fresh(p, now))
+        {
+            return None;
+        }
         (0..self.led_at.len())
             .find(|&k| !self.out[k] && self.takeover_at(k, now).is_some_and(|t| now >= t))
     }
@@ -231,7 +242,11 @@ impl Orphans {
         }
         let due = self.due(now);
         if due.is_none() {
-            self.wake = self.next(now).unwrap_or(Time(u64::MAX));
+            // A turn that came while nobody else was heard: look again in a
+            // second.
+            self.wake = self
+                .next(now)
+                .map_or(Time(u64::MAX), |t| t.max(Time(now.0 + secs(1.0))));
         }
         due
     }
@@ -531,6 +546,21 @@ mod tests {
     }
 
     #[test]
+    fn a_follower_that_hears_no_other_never_takes_over() {
+        let inst = instance();
+        let first = eligible(&inst, 1)[0];
+        let mut a = Orphans::new(&inst, first, Time(0));
+        // Only its own status: its radio, not the coalitions, is silent.
+        a.follower(first, Phase::Negotiating, None, Time(44 * S));
+        assert_eq!(a.due(Time(45 * S)), None);
+        assert!(a.check(Time(45 * S)).is_none());
+        assert!(a.wake() >= Time(46 * S), "looks again in a second");
+        let other = eligible(&inst, 1)[1];
+        a.follower(other, Phase::Negotiating, None, Time(46 * S));
+        assert_eq!(a.check(Time(46 * S)), Some(0));
+    }
+
+    #[test]
     fn a_roster_or_the_leader_heard_meanwhile_stands_the_claim_down() {
         let inst = instance();
         let e = eligible(&inst, 1);
@@ -538,8 +568,10 @@ mod tests {
         let mut a = Orphans::new(&inst, first, Time(0));
         let mut b = Orphans::new(&inst, second, Time(0));
         for o in [&mut a, &mut b] {
-            o.follower(first, Phase::Negotiating, None, Time(30 * S));
-            o.follower(second, Phase::Negotiating, None, Time(30 * S));
+            for t in [30, 40] {
+                o.follower(first, Phase::Negotiating, None, Time(t * S));
+                o.follower(second, Phase::Negotiating, None, Time(t * S));
+            }
         }
         assert_eq!(a.due(Time(44 * S)), None);
         assert_eq!(a.due(Time(45 * S)), Some(0), "coalition 0 first");

@@ -153,12 +153,17 @@ impl Watch {
     /// is not below the one held; it shows the leader's companion alive,
     /// not its vehicle: a leader whose status said it failed stays lost
     /// until a status says otherwise (a leader whose vehicle died keeps
-    /// broadcasting rosters from its companion).
+    /// broadcasting rosters from its companion), or until a roster of a
+    /// newer epoch says another drone leads.
     pub fn roster(&mut self, r: &RosterMsg, now: Time) {
         if r.coalition != self.coalition {
             return;
         }
         if self.roster.as_ref().is_none_or(|h| r.epoch >= h.epoch) {
+            if self.roster.as_ref().is_none_or(|h| r.epoch > h.epoch) {
+                // A new leader (a successor), alive.
+                self.lost_at = None;
+            }
             self.listed |= r.members.iter().any(|e| e.follower == self.me);
             self.roster = Some(r.clone());
             self.roster_at = now;
@@ -521,6 +526,11 @@ mod tests {
         // A status that says it flies again does.
         w.heard(Phase::Loitering, Time(4 * S));
         assert!(w.takeover_at().unwrap() > at);
+        // So does a roster of a newer epoch: another drone leads.
+        w.heard(Phase::Failed, Time(5 * S));
+        let lost = w.takeover_at().unwrap();
+        w.roster(&roster(3, &[(3, Some(600.0))]), Time(6 * S));
+        assert!(w.takeover_at().unwrap() > lost);
     }
 
     #[test]
