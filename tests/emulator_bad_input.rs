@@ -4,7 +4,7 @@
 //! answers the PARAM_REQUEST_READ that follows, with the value the corrupt
 //! PARAM_SET did not change. `--stats` reports the counts at exit.
 
-mod common;
+use crate::common;
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;

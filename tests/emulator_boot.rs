@@ -11,7 +11,7 @@
 // Real clients still send REQUEST_DATA_STREAM; SITL's SERIAL0 needs it.
 #![allow(deprecated)]
 
-mod common;
+use crate::common;
 
 use std::collections::VecDeque;
 

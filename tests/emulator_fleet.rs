@@ -3,7 +3,7 @@
 //! system id, a PX4 instance streams unasked to SITL's ports, and ArduPilot
 //! vehicles can run on UDP as SITL with `--serial0 udpclient:`.
 
-mod common;
+use crate::common;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::net::UdpSocket;

@@ -7,7 +7,7 @@
 //! 20 simulated seconds, that every leader loiters within 2x its loiter
 //! radius of its coalition centre, and that the listener's system id ->
 //! (role, coalition, sector) is the report's. It prints the figures per
-//! drone (`cargo nextest run --test gcs_listener --no-capture`). Then
+//! drone (`cargo nextest run --test all gcs_listener:: --no-capture`). Then
 //! tests/py/tlog_separation.py replays the run's tlogs with pymavlink and
 //! checks the report's closest approach between airborne vehicles against
 //! the tracks the tlogs hold.
@@ -15,7 +15,7 @@
 //! Needs the venv that tests/run installs; fails, never skips, without it.
 //! The wall-time limits only stop a hung run.
 
-mod common;
+use crate::common;
 
 use std::fs::File;
 use std::path::{Path, PathBuf};

@@ -4,7 +4,7 @@
 //! standard input (tests/py/mavproxy_session.py). Needs the venv that
 //! tests/run installs; fails, never skips, without it.
 
-mod common;
+use crate::common;
 
 use std::time::Duration;
 

@@ -4,7 +4,7 @@
 //! return_to_launch, landed (tests/py/mavsdk_fly.py). Needs the venv that
 //! tests/run installs; fails, never skips, without it.
 
-mod common;
+use crate::common;
 
 use std::time::Duration;
 

@@ -2,7 +2,7 @@
 //! station script would (tests/py/pymavlink_arducopter.py). Needs the venv
 //! that tests/run installs; fails, never skips, without it.
 
-mod common;
+use crate::common;
 
 use std::time::Duration;
 

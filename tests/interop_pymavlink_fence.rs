@@ -20,7 +20,7 @@
 //!
 //! Needs the venv that tests/run installs; fails, never skips, without it.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

@@ -3,7 +3,7 @@
 //! takes a few seconds. Needs the venv that tests/run installs; fails, never
 //! skips, without it.
 
-mod common;
+use crate::common;
 
 use std::time::Duration;
 

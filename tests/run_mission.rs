@@ -8,7 +8,7 @@
 //! pymavlink (tests/py/tlog_separation.py: needs the venv tests/run
 //! installs; fails, never skips, without it).
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -7,7 +7,7 @@
 //! time, in the group of the other whole-mission tests; the launchers' own
 //! ports (swarm hub, its copy to the monitor) are free ones.
 
-mod common;
+use crate::common;
 
 use std::net::{TcpListener, UdpSocket};
 use std::path::{Path, PathBuf};

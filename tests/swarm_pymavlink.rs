@@ -7,7 +7,7 @@
 //! bit, then verifies and decodes pymavlink's own FW_STATUS and FW_ROSTER.
 //! Needs the venv that tests/run installs; fails, never skips, without it.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 use std::time::{Duration, SystemTime};
