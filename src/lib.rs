@@ -41,7 +41,9 @@
 //! - [`drone`]: a drone's onboard logic, pure: its negotiation machine, the
 //!   intents that follow from it, member replacement, leader succession,
 //!   the takeover of a coalition nobody leads, its altitude band (and the
-//!   return band below the orbits) and the fence it gives its autopilot.
+//!   return band below the orbits), the band of its transit, the launch
+//!   hold that keeps a climb out of other drones' way, and the fence it
+//!   gives its autopilot.
 //! - [`onboard`]: a drone's companion as a sans-IO machine: adapter, drone,
 //!   status timer and the swarm endpoint (sign, verify, deframe, decode),
 //!   frames in and out with `now` a parameter, so a simulation can step it

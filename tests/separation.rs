@@ -3,13 +3,14 @@
 //! (a) two followers whose transits run head-on along one line
 //! (tests/missions/crossing_transits.toml) come horizontally closer than the
 //! separation, and their 3-D closest approach is still at least the
-//! separation because they fly in different bands; (b) the incident example
+//! separation because they fly in different bands (the transit band of
+//! the one whose track crosses the other's orbit two bands up); (b) the incident example
 //! keeps every pair apart. The Fig. 3 mission is checked from its tlogs in
 //! tests/run_mission.rs.
 
 use std::path::{Path, PathBuf};
 
-use firewatch::drone::{layers, Flight};
+use firewatch::drone::{layers, transit, Flight};
 use firewatch::model::Mission;
 use firewatch::sim::{default_limit_s, simulate};
 
@@ -67,12 +68,14 @@ fn head_on_transits_pass_each_other_in_different_bands() {
         "the transits came {horizontal:.1} m close horizontally (+5 m), not under {sep} m"
     );
 
-    // In 3-D the band keeps them the separation apart, closest as they
-    // pass (within a metre of the bands' spacing: they are stacked).
+    // In 3-D the bands keep them apart, closest as they pass, stacked.
+    // System 4's track crosses system 3's orbit (band 40 m); its own band,
+    // 55 m, would pass over it a bare separation up, so it transits two
+    // bands up (src/drone/transit.rs): within a metre of 30 m.
     let c = r.separation.closest.as_ref().expect("a closest approach");
     assert_eq!((c.a, c.b), (3, 4), "{c:?}");
     assert!(
-        c.distance_m >= sep && c.distance_m < alt4 - alt3 + 1.0,
+        c.distance_m >= sep + transit::TRANSIT_MARGIN_M && c.distance_m < 2.0 * (alt4 - alt3) + 1.0,
         "closest approach {c:?}, separation {sep} m"
     );
     assert!(

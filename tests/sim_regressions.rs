@@ -159,3 +159,43 @@ fn a_formation_a_loss_burst_swallowed_is_recruited_for_again() {
     assert!(v.is_empty(), "{v:?}");
     assert!(o.record.covered > 0, "{} places covered", o.record.covered);
 }
+
+#[test]
+fn a_transit_over_another_coalitions_orbit_flies_a_band_clear_of_it() {
+    // Fig. 3 seeds 536 and 231: a follower's transit (536 in the formation,
+    // 231 a replacement's) crossed another coalition's orbit in the band
+    // both flew, 2.1 and 3.0 m apart. A follower now transits in the band
+    // nearest its own whose track clears every other orbit
+    // (src/drone/transit.rs).
+    let m = fig3();
+    for seed in [536, 231] {
+        let o = replay(&m, seed);
+        let s = broken(&o, "separation");
+        assert!(s.is_empty(), "seed {seed}: {s:?}");
+    }
+}
+
+#[test]
+fn of_two_followers_launching_side_by_side_the_lower_goes_first() {
+    // Fig. 3 seed 749: the seed put followers 4 and 7 13.4 m apart; both
+    // were assigned at once, took off together and climbed side by side,
+    // and 4's transit passed 7's climb 11.8 m off. A launch now waits
+    // while another drone flies in the climb's air space, and of two
+    // launching side by side the lower system id goes first
+    // (src/drone/launch.rs).
+    let o = replay(&fig3(), 749);
+    let s = broken(&o, "separation");
+    assert!(s.is_empty(), "{s:?}");
+}
+
+#[test]
+fn a_leader_reset_in_its_climb_levels_off_while_another_climbs_past() {
+    // Fig. 4 seed 321: leader 0's autopilot was reset by its watchdog
+    // 6.6 m up in its takeoff; its companion asked for the climb again,
+    // over where it was, and it crossed leader 2's takeoff circle at the
+    // same height (7.7 m apart at 51.9 s). A climb asked for again in the
+    // air now levels off while the launch hold holds it.
+    let o = replay(&fig4(), 321);
+    let s = broken(&o, "separation");
+    assert!(s.is_empty(), "{s:?}");
+}

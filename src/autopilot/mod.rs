@@ -133,6 +133,8 @@ pub struct Adapter {
     fence: Option<fence::FenceUpload>,
     out: VecDeque<MavMessage>,
     events: VecDeque<Event>,
+    /// A takeoff from the ground waits before it arms ([`Adapter::hold_launch`]).
+    launch_held: bool,
 }
 
 impl Adapter {
@@ -163,7 +165,15 @@ impl Adapter {
             fence: None,
             out: VecDeque::new(),
             events: VecDeque::new(),
+            launch_held: false,
         }
+    }
+
+    /// Hold a takeoff from the ground before it arms while `held` (the
+    /// companion's launch hold, `crate::drone::launch`): the vehicle
+    /// arms once it is ready and not held, within the takeoff deadline.
+    pub fn hold_launch(&mut self, held: bool) {
+        self.launch_held = held;
     }
 
     /// Give up on a takeoff from the ground `seconds` after it was
@@ -437,10 +447,29 @@ impl Adapter {
             ),
             false => Patience::new(now, now + patience::PATIENCE_S),
         };
+        // A climb in the air (a takeoff again after the autopilot came
+        // back) that the launch hold holds: level off where it is, wait
+        // for the hold to end, then plan the climb again.
+        let held_at =
+            (matches!(intent, Intent::Takeoff { .. }) && !from_ground && self.launch_held)
+                .then(|| self.state.fresh_position(now).map(|p| p.rel_alt_m))
+                .flatten();
+        let planned = match held_at {
+            Some(alt_m) => Intent::Takeoff { alt_m },
+            None => intent,
+        };
         let steps = match family {
-            Family::ArduCopter => arducopter::plan(intent, &self.state, now),
-            Family::ArduPlane => arduplane::plan(intent, &self.state, now),
-            Family::Px4 => px4::plan(intent, &self.state, now),
+            Family::ArduCopter => arducopter::plan(planned, &self.state, now),
+            Family::ArduPlane => arduplane::plan(planned, &self.state, now),
+            Family::Px4 => px4::plan(planned, &self.state, now),
+        };
+        let steps = match held_at {
+            Some(_) => steps.map(|mut s| {
+                s.retain(|s| !matches!(s, plan::Step::Watch(_)));
+                s.extend([plan::Step::Watch(watch::Goal::Clear), plan::Step::Replan]);
+                s
+            }),
+            None => steps,
         };
         let telemetry_missing =
             self.state.fresh_position(now).is_none() || self.state.home_alt_amsl().is_none();

@@ -251,6 +251,10 @@ impl Plan {
     }
 }
 
+/// Why a ready vehicle did not arm: the reason a takeoff deadline that
+/// passed in the launch hold gives.
+pub const LAUNCH_HELD: &str = "launch held: another drone in the climb's air space";
+
 fn close(a: f32, b: f32) -> bool {
     (a - b).abs() <= 1e-3 * b.abs().max(1.0)
 }
@@ -487,6 +491,14 @@ impl Adapter {
                 // Ready in this mode: arm now. Not ready: try anyway after
                 // a second, so that the vehicle says why.
                 let ready = self.state.can_arm(now);
+                // Ready, but another drone is in the air space the climb
+                // goes through (`crate::drone::launch`): arm once it left.
+                if ready && self.launch_held && plan.accepted_at.is_none() && !self.state.armed {
+                    if plan.patience.last_reason() != Some(LAUNCH_HELD) {
+                        plan.patience.note(LAUNCH_HELD);
+                    }
+                    return Flow::Wait;
+                }
                 let probe_at = started + FIRST_PROBE_S;
                 if !ready && plan.attempts == 0 && now < probe_at {
                     plan.wake_at = Some(probe_at);

@@ -56,6 +56,9 @@ pub(crate) enum Goal {
     },
     /// Down and disarmed ([`Event::Landed`] comes from the telemetry).
     Landed,
+    /// The launch hold released ([`Adapter::hold_launch`]; no event): a
+    /// climb in the air held at its height goes on.
+    Clear,
 }
 
 impl Adapter {
@@ -135,6 +138,7 @@ impl Adapter {
                     return true;
                 }
             }
+            Goal::Clear => return !self.launch_held,
         }
         false
     }

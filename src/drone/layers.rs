@@ -10,7 +10,9 @@
 //!   site and fly to different centres, so their climbs and transits cross;
 //!   with one band each (`k < BL`) no two of them level off, transit or
 //!   loiter at one height (they climb together through the lower bands, and
-//!   the first to level off leaves a separation below the next). Their loiters
+//!   the first to level off leaves a separation below the next; a leader
+//!   out of step with the others, its autopilot reset in the climb, is held
+//!   by [`super::launch`]). Their loiters
 //!   are apart anyway: the placement keeps the centres apart (two zones do
 //!   not overlap), so no two leader circles meet, and leaders `k` and
 //!   `k + BL` that share a band do so over zones that do not overlap. The
@@ -24,7 +26,9 @@
 //!   `B = floor((leader_alt_m - separation_m - follower_alt_m) / separation_m) + 1`
 //!   bands (5 with the defaults 40 m, 120 m and 15 m: 40, 55, 70, 85, 100 m).
 //! - The follower of sector `s` of coalition `c` (of `S` sectors each)
-//!   climbs, transits and orbits in band `(c * S + s) mod B`. Neighbouring
+//!   orbits in band `(c * S + s) mod B`, and climbs and transits in it
+//!   unless its track crosses another orbit too close in height
+//!   ([`super::transit`] picks the band then). Neighbouring
 //!   orbits are the sectors of one coalition, and they are `S` consecutive
 //!   bands (distinct when `S <= B`, which the mission's validation asks);
 //!   same-band orbits of different coalitions lie in zones that do not

@@ -10,11 +10,13 @@
 //! takes over a coalition nobody leads ([`orphan`]).
 
 pub mod fence;
+pub mod launch;
 pub mod layers;
 pub mod orphan;
 pub mod replace;
 pub mod status;
 pub mod succession;
+pub mod transit;
 
 use serde::{Deserialize, Serialize};
 
@@ -158,6 +160,10 @@ pub struct Drone {
     last_now: Time,
     /// A follower's view of which coalitions are led ([`orphan`]).
     orphans: Option<orphan::Orphans>,
+    /// Where the other drones said they were ([`launch`]).
+    heard: launch::Heard,
+    /// The band a takeoff from the ground climbs to, until it took off.
+    launching_to_m: Option<f64>,
 }
 
 impl Drone {
@@ -236,13 +242,13 @@ impl Drone {
                 Role::Follower(j) => Some(orphan::Orphans::new(instance, j, now)),
                 Role::Leader(_) => None,
             },
+            heard: launch::Heard::default(),
+            launching_to_m: None,
         };
         if let Role::Leader(_) = role {
             // Leaders fly to the fire at once and form their coalition
             // meanwhile.
-            d.intents.push(Intent::Takeoff {
-                alt_m: layers::leader_alt_m(&flight, role),
-            });
+            d.take_off(layers::leader_alt_m(&flight, role));
         }
         d
     }
@@ -515,6 +521,40 @@ impl Drone {
         }
     }
 
+    /// A drone's FW_STATUS put it at `position` (latitude, longitude in
+    /// degrees, metres above its home) in `phase`, bound for `point`
+    /// (latitude, longitude) if any: what the launch hold reads
+    /// ([`launch`]).
+    pub fn heard_at(
+        &mut self,
+        from: Addr,
+        position: (f64, f64, f64),
+        phase: Phase,
+        point: Option<(f64, f64)>,
+        now: Time,
+    ) {
+        let (lat, lon, alt_m) = position;
+        let pos = self.origin.to_local(lat, lon);
+        let station = point.map(|(lat, lon)| self.origin.to_local(lat, lon));
+        self.heard.heard(from, pos, alt_m, phase, station, now);
+    }
+
+    /// Take off from the ground to `alt_m` (the launch hold applies until
+    /// the vehicle took off: [`Drone::launch_holder`]).
+    fn take_off(&mut self, alt_m: f64) {
+        self.launching_to_m = Some(alt_m);
+        self.intents.push(Intent::Takeoff { alt_m });
+    }
+
+    /// The drone whose flight holds this drone's launch from `home` (local
+    /// metres) at `now`, if any ([`launch`]); `None` too when it is not
+    /// about to launch.
+    pub fn launch_holder(&self, home: Vec2, now: Time) -> Option<Addr> {
+        let top_m = self.launching_to_m.filter(|_| !self.airborne)?;
+        let l = launch::Launch::new(self.addr(), self.role, &self.flight, home, top_m);
+        self.heard.holder(&l, &self.flight, now)
+    }
+
     /// Next swarm frame to send.
     pub fn poll_transmit(&mut self) -> Option<Transmit> {
         let t = match &mut self.machine {
@@ -584,9 +624,7 @@ impl Drone {
                                 Some(succession::Watch::new(a.leader as usize, j, self.last_now));
                         }
                         self.phase = Phase::Transit;
-                        self.intents.push(Intent::Takeoff {
-                            alt_m: self.station_alt_m(&a),
-                        });
+                        self.take_off(self.transit_alt_m(&a));
                     }
                 }
             }
@@ -598,6 +636,22 @@ impl Drone {
         let c = a.leader as usize;
         let sectors = self.coalitions.get(c).map_or(1, |co| co.sectors.len());
         layers::follower_alt_m(&self.flight, c, a.sector as usize, sectors)
+    }
+
+    /// A follower's band for its transit to its station ([`transit`]),
+    /// from where it negotiated (the identity it took off with); its
+    /// station's band when it has none.
+    fn transit_alt_m(&self, a: &Assign) -> f64 {
+        let Machinery::Follower(m) = &self.machine else {
+            return self.station_alt_m(a);
+        };
+        let track = transit::Track {
+            coalition: a.leader as usize,
+            sector: a.sector as usize,
+            from: m.me().pos,
+            to: Vec2::new(a.x_m as f64, a.y_m as f64),
+        };
+        transit::transit_alt_m(&self.flight, &self.coalitions, self.orbit_radius_m, &track)
     }
 
     fn station_intent(&self) -> Option<Intent> {
@@ -668,6 +722,7 @@ impl Drone {
             }
             Event::TookOff if !self.airborne => {
                 self.airborne = true;
+                self.launching_to_m = None;
                 // A follower flies to its sector point at its own speed,
                 // then orbits; a leader goes straight to its loiter.
                 let next = match (self.role, self.station) {
@@ -677,7 +732,7 @@ impl Drone {
                         Some(Intent::GoTo {
                             lat,
                             lon,
-                            alt_m: self.station_alt_m(&a),
+                            alt_m: self.transit_alt_m(&a),
                             speed_mps: self.transit_speed.unwrap_or(self.flight.orbit_speed_mps),
                         })
                     }

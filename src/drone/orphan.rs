@@ -440,9 +440,7 @@ impl Drone {
         self.watch = None;
         self.station = Some(a);
         self.phase = Phase::Transit;
-        self.intents.push(Intent::Takeoff {
-            alt_m: self.station_alt_m(&a),
-        });
+        self.take_off(self.transit_alt_m(&a));
     }
 
     /// A follower that took a coalition over and heard another drone lead

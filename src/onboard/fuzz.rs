@@ -371,8 +371,18 @@ pub fn assert_fleet_sends(item: &SwarmIn) {
                 }
         }
         SwarmIn::Status {
-            from, battery_s, ..
-        } => node(*from) && battery_s.is_none_or(|b| b.is_finite() && b >= 0.0),
+            from,
+            battery_s,
+            position,
+            point,
+            ..
+        } => {
+            let geo = |lat: f64, lon: f64| lat.abs() <= 90.0 && lon.abs() <= 180.0;
+            node(*from)
+                && battery_s.is_none_or(|b| b.is_finite() && b >= 0.0)
+                && position.is_none_or(|(lat, lon, alt)| geo(lat, lon) && alt.is_finite())
+                && point.is_none_or(|(lat, lon)| geo(lat, lon))
+        }
         SwarmIn::Roster { from, roster } => {
             leader(roster.coalition as u16)
                 && *from == Addr::Leader(roster.coalition as u16)

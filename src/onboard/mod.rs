@@ -99,6 +99,8 @@ pub struct Companion {
     leader_alt_m: f64,
     /// The fence went to the autopilot (once its home was known).
     fence_sent: bool,
+    /// The drone holding this one's launch, as last logged.
+    launch_holder: Option<Addr>,
 }
 
 impl Companion {
@@ -130,6 +132,7 @@ impl Companion {
             statuses: VecDeque::new(),
             leader_alt_m: cfg.flight.leader_alt_m,
             fence_sent: false,
+            launch_holder: None,
         };
         c.sync_clock(now, stamp);
         Ok(c)
@@ -189,7 +192,14 @@ impl Companion {
                     phase,
                     battery_s,
                     station,
-                } => self.drone.handle_status(from, phase, battery_s, station, t),
+                    position,
+                    point,
+                } => {
+                    self.drone.handle_status(from, phase, battery_s, station, t);
+                    if let Some(p) = position {
+                        self.drone.heard_at(from, p, phase, point, t);
+                    }
+                }
                 SwarmIn::Roster { from, roster } => self.drone.handle_roster(from, &roster, t),
             }
         }
@@ -260,9 +270,34 @@ impl Companion {
 
     /// Timers, then vehicle events into the drone, intents into the
     /// adapter, and what they send.
+    /// The launch hold ([`crate::drone::launch`]): the adapter arms for a
+    /// takeoff only while no other drone is in the climb's air space. From
+    /// the last position the vehicle reported, fresh or not: an autopilot
+    /// that comes back after a reboot is planned for in the frame that
+    /// shows it, before its position is fresh again.
+    fn hold_launch(&mut self, t: Time) {
+        let holder = self
+            .adapter
+            .state()
+            .position
+            .as_ref()
+            .filter(|p| (p.lat, p.lon) != (0.0, 0.0))
+            .map(|p| self.instance.scenario.origin.to_local(p.lat, p.lon))
+            .and_then(|home| self.drone.launch_holder(home, t));
+        if holder != self.launch_holder {
+            match holder {
+                Some(by) => tracing::info!(sysid = self.sysid, ?by, "launch held"),
+                None => tracing::info!(sysid = self.sysid, "launch clear"),
+            }
+            self.launch_holder = holder;
+        }
+        self.adapter.hold_launch(holder.is_some());
+    }
+
     fn step(&mut self, now: f64) {
         let t = Time::from_secs(now);
         let sysid = self.sysid;
+        self.hold_launch(t);
         self.adapter.handle_timeout(now);
         self.drone.refresh_identity(self.adapter.state(), t);
         self.drone.handle_timeout(t);

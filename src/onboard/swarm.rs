@@ -51,6 +51,11 @@ pub enum SwarmIn {
         battery_s: Option<f64>,
         /// The (coalition, sector) it reports holding, if any.
         station: Option<(usize, usize)>,
+        /// Where it is: latitude, longitude (degrees) and altitude above
+        /// its home (metres), if it has a position.
+        position: Option<(f64, f64, f64)>,
+        /// Its sector point (or a leader's centre): latitude, longitude.
+        point: Option<(f64, f64)>,
     },
     /// A leader's roster, news to this endpoint (a newer epoch, or the
     /// acting leader's own repeat).
@@ -457,6 +462,27 @@ impl SwarmEndpoint {
                 if let Some(shape) = shape {
                     shape.node("FW_STATUS", from)?;
                 }
+                let deg = |x: i32| x as f64 * 1e-7;
+                let fix = |lat: i32, lon: i32| {
+                    let (lat, lon) = (deg(lat), deg(lon));
+                    ((lat, lon) != (0.0, 0.0)).then_some((lat, lon))
+                };
+                for (field, v, max) in [
+                    ("lat", st.lat, 90.0),
+                    ("lon", st.lon, 180.0),
+                    ("sector_lat", st.sector_lat, 90.0),
+                    ("sector_lon", st.sector_lon, 180.0),
+                ] {
+                    if deg(v).abs() > max {
+                        return Err(DecodeError::OutOfRange {
+                            message: "FW_STATUS",
+                            field,
+                            value: deg(v),
+                            want: "a latitude within 90 and a longitude within 180 degrees",
+                        }
+                        .into());
+                    }
+                }
                 Some(SwarmIn::Status {
                     from,
                     phase,
@@ -464,6 +490,9 @@ impl SwarmEndpoint {
                         .then_some(st.battery_remaining as f64),
                     station: (st.coalition != 255 && st.sector != 255)
                         .then_some((st.coalition as usize, st.sector as usize)),
+                    position: fix(st.lat, st.lon)
+                        .map(|(lat, lon)| (lat, lon, st.relative_alt as f64 * 1e-3)),
+                    point: fix(st.sector_lat, st.sector_lon),
                 })
             }
             SwarmMessage::FW_ROSTER(w) => {
