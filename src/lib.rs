@@ -60,6 +60,9 @@
 //! - [`sim`]: `firewatch simulate`: the whole fleet (emulated vehicles,
 //!   companions, the medium) in one deterministic event loop in virtual
 //!   time, with injected faults, checked invariants and seeded campaigns.
+//! - [`clock`]: simulated time for the tokio drivers (the emulator's IO
+//!   shell, the companion, the runner, the radio): wall time times the
+//!   speedup.
 //! - [`shutdown`]: Ctrl-C and SIGTERM for the long-running commands.
 //! - [`cli`]: the `firewatch` subcommands, the only place that touches files,
 //!   threads and the terminal.
@@ -69,6 +72,7 @@
 
 pub mod autopilot;
 pub mod cli;
+pub mod clock;
 pub mod coalition;
 pub mod companion;
 pub mod drone;

@@ -11,11 +11,11 @@ use std::path::PathBuf;
 use anyhow::Context;
 
 use super::CliError;
+use crate::clock::SimClock;
 use crate::coalition::protocol::Timing;
 use crate::coalition::Instance;
 use crate::companion::{self, CompanionConfig};
 use crate::drone::{Flight, Role};
-use crate::emulate::clock::SimClock;
 use crate::link::signing::Key;
 use crate::link::swarm::SwarmIds;
 use crate::model::{Mission, Scenario};

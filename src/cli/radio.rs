@@ -13,7 +13,7 @@ use std::sync::{Arc, Mutex};
 use anyhow::Context;
 
 use super::CliError;
-use crate::emulate::clock::SimClock;
+use crate::clock::SimClock;
 use crate::fleet::radio;
 use crate::link::dialect::SwarmMessage;
 use crate::link::Deframer;

@@ -21,10 +21,10 @@ use std::sync::Arc;
 
 use tokio::sync::{mpsc, watch};
 
+use crate::clock::SimClock;
 use crate::coalition::instance::Instance;
 use crate::coalition::protocol::{Addr, Timing};
 use crate::drone::{Flight, Role, Status};
-use crate::emulate::clock::SimClock;
 use crate::link::signing::Key;
 use crate::link::swarm::SwarmIds;
 use crate::onboard::{self, Companion, Outgoing};

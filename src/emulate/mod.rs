@@ -3,7 +3,6 @@
 //! i, system id i + 1, repeating past 255), in simulated time that runs `speedup` times faster
 //! than the wall. The vehicles themselves are the pure [`crate::emulator`].
 
-pub mod clock;
 pub mod faults;
 pub mod gcs;
 pub mod mission;
@@ -16,6 +15,7 @@ use std::sync::Arc;
 use tokio::net::{TcpListener, UdpSocket};
 use tokio::sync::watch;
 
+use crate::clock::SimClock;
 use crate::emulator::arducopter::ArduCopter;
 use crate::emulator::arduplane::ArduPlane;
 use crate::emulator::boot::{Boot, Family};
@@ -24,7 +24,6 @@ use crate::emulator::Vehicle;
 use crate::model::geometry::from_bearing;
 use crate::model::mission::EmulatorBoot;
 use crate::model::GeoOrigin;
-use clock::SimClock;
 use tcp::LinkStats;
 
 /// Autopilot personality.

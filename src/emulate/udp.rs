@@ -11,9 +11,9 @@ use std::sync::atomic::Ordering;
 use mavlink::dialects::ardupilotmega::MavMessage;
 use tokio::net::UdpSocket;
 
-use super::clock::SimClock;
 use super::tcp::{LinkFaults, LinkStats};
 use super::Shell;
+use crate::clock::SimClock;
 use crate::emulator::{Link, Vehicle};
 use crate::link::Deframer;
 

@@ -16,8 +16,8 @@ use std::sync::{Arc, Mutex};
 use tokio::net::UdpSocket;
 use tokio::sync::{mpsc, watch};
 
+use crate::clock::SimClock;
 use crate::coalition::protocol::Time;
-use crate::emulate::clock::SimClock;
 use crate::medium::{BusiestSecond, LinkModel, Medium};
 use crate::model::Vec2;
 

@@ -1,5 +1,7 @@
-//! Simulated time for the IO shell: wall time since start times the speedup,
-//! like SITL's `--speedup`.
+//! Simulated time for the tokio drivers (the emulator's IO shell, the
+//! companion, the runner and the radio): wall time since start times the
+//! speedup, like SITL's `--speedup`. The pure core takes time as a
+//! parameter; only these drivers read the wall.
 
 use std::time::Duration;
 
