@@ -546,11 +546,17 @@ impl Drone {
         self.intents.push(Intent::Takeoff { alt_m });
     }
 
+    /// True from a takeoff from the ground until the vehicle took off: the
+    /// launch hold applies ([`Drone::launch_holder`]).
+    pub fn launching(&self) -> bool {
+        self.launching_to_m.is_some() && !self.airborne
+    }
+
     /// The drone whose flight holds this drone's launch from `home` (local
     /// metres) at `now`, if any ([`launch`]); `None` too when it is not
     /// about to launch.
     pub fn launch_holder(&self, home: Vec2, now: Time) -> Option<Addr> {
-        let top_m = self.launching_to_m.filter(|_| !self.airborne)?;
+        let top_m = self.launching_to_m.filter(|_| self.launching())?;
         let l = launch::Launch::new(self.addr(), self.role, &self.flight, home, top_m);
         self.heard.holder(&l, &self.flight, now)
     }

@@ -281,7 +281,7 @@ impl Companion {
             .state()
             .position
             .as_ref()
-            .filter(|p| (p.lat, p.lon) != (0.0, 0.0))
+            .filter(|p| self.drone.launching() && (p.lat, p.lon) != (0.0, 0.0))
             .map(|p| self.instance.scenario.origin.to_local(p.lat, p.lon))
             .and_then(|home| self.drone.launch_holder(home, t));
         if holder != self.launch_holder {

@@ -1,7 +1,7 @@
 //! ArduCopter's fence: FENCE_ENABLE and FENCE_TYPE choose the fences
 //! (maximum altitude, the circle of FENCE_RADIUS around home, the uploaded
-//! polygons and circles), checked every physics tick (ArduCopter checks at
-//! 25 Hz, `Copter::fence_checks_async`); a new breach while armed takes
+//! polygons and circles), checked every other physics tick, 25 Hz, as
+//! ArduCopter checks (`Copter::fence_checks_async`); a new breach while armed takes
 //! FENCE_ACTION (ArduCopter/fence.cpp, `Copter::fence_check`): on the
 //! ground disarm, more than 100 m out LAND, else RTL (LAND if RTL is
 //! refused), LAND, or BRAKE; STATUSTEXT `"<fences> breached"` and "Fence

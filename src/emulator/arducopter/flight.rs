@@ -138,7 +138,10 @@ impl ArduCopter {
             self.dead = true;
             return;
         }
-        self.fence_check(now);
+        // ArduCopter checks its fence at 25 Hz: every other 50 Hz tick.
+        if (now / PHYSICS_DT).round() as u64 % 2 == 0 {
+            self.fence_check(now);
+        }
         if !self.failsafe && self.armed && self.battery.remaining() < 0.2 {
             self.failsafe = true;
             self.text(MavSeverity::MAV_SEVERITY_CRITICAL, "Battery 1 is low");
