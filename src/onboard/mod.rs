@@ -268,8 +268,6 @@ impl Companion {
         self.fence_sent = true;
     }
 
-    /// Timers, then vehicle events into the drone, intents into the
-    /// adapter, and what they send.
     /// The launch hold ([`crate::drone::launch`]): the adapter arms for a
     /// takeoff only while no other drone is in the climb's air space. From
     /// the last position the vehicle reported, fresh or not: an autopilot
@@ -294,6 +292,8 @@ impl Companion {
         self.adapter.hold_launch(holder.is_some());
     }
 
+    /// Timers, then vehicle events into the drone, intents into the
+    /// adapter, and what they send.
     fn step(&mut self, now: f64) {
         let t = Time::from_secs(now);
         let sysid = self.sysid;
