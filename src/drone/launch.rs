@@ -37,7 +37,7 @@
 
 use std::collections::BTreeMap;
 
-use super::transit::TRANSIT_MARGIN_M;
+use super::transit::{to_segment, TRANSIT_MARGIN_M};
 use super::{Flight, Phase, Role};
 use crate::coalition::protocol::{Addr, Time};
 use crate::model::separation::AIRBORNE_M;
@@ -107,20 +107,6 @@ impl Launch {
     }
 }
 
-/// Horizontal distance from `p` to the segment `a`-`b`, and how far along
-/// it from `a` the closest point lies, metres.
-fn to_segment(p: Vec2, a: Vec2, b: Vec2) -> (f64, f64) {
-    let ab = b - a;
-    let len = ab.norm();
-    let along = if len > 0.0 {
-        ((p - a).dot(&ab) / len).clamp(0.0, len)
-    } else {
-        0.0
-    };
-    let closest = if len > 0.0 { a + ab * (along / len) } else { a };
-    ((p - closest).norm(), along)
-}
-
 impl Heard {
     /// `from` reported being at `pos` (local metres), `alt_m` above its
     /// home, in `phase`, bound for `station` if any, at `now`.
@@ -181,14 +167,7 @@ mod tests {
     use super::*;
 
     fn flight() -> Flight {
-        Flight {
-            follower_alt_m: 40.0,
-            orbit_speed_mps: 5.0,
-            leader_alt_m: 120.0,
-            leader_loiter_radius_m: 80.0,
-            takeoff_deadline_s: 60.0,
-            separation_m: 15.0,
-        }
+        Flight::defaults()
     }
 
     fn follower(j: u16, home: Vec2, top_m: f64) -> Launch {

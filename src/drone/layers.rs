@@ -139,14 +139,7 @@ mod tests {
     use super::*;
 
     fn flight() -> Flight {
-        Flight {
-            follower_alt_m: 40.0,
-            orbit_speed_mps: 5.0,
-            leader_alt_m: 120.0,
-            leader_loiter_radius_m: 80.0,
-            takeoff_deadline_s: 60.0,
-            separation_m: 15.0,
-        }
+        Flight::defaults()
     }
 
     #[test]

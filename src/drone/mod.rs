@@ -107,6 +107,23 @@ impl Flight {
     }
 }
 
+#[cfg(test)]
+impl Flight {
+    /// The mission file's defaults (bands from 40 m, orbits at 5 m/s,
+    /// leaders at 120 m on an 80 m loiter, a 60 s takeoff deadline, 15 m
+    /// separation), for the unit tests.
+    pub(crate) fn defaults() -> Flight {
+        Flight {
+            follower_alt_m: 40.0,
+            orbit_speed_mps: 5.0,
+            leader_alt_m: 120.0,
+            leader_loiter_radius_m: 80.0,
+            takeoff_deadline_s: 60.0,
+            separation_m: 15.0,
+        }
+    }
+}
+
 enum Machinery {
     Leader(Box<GlobalLeader>),
     Follower(Box<AuctionFollower>),
@@ -797,14 +814,7 @@ mod tests {
         let text = include_str!("../../tests/missions/gcs_small.toml");
         let mission = Mission::parse(text, std::path::Path::new("gcs_small.toml")).unwrap();
         let instance = Instance::generate(&mission, mission.mission.seed);
-        let flight = Flight {
-            follower_alt_m: 40.0,
-            orbit_speed_mps: 5.0,
-            leader_alt_m: 120.0,
-            leader_loiter_radius_m: 80.0,
-            takeoff_deadline_s: 60.0,
-            separation_m: 15.0,
-        };
+        let flight = Flight::defaults();
         let timing = Timing::from_section(&mission.protocol);
         let mut d = Drone::new(Role::Leader(0), &instance, timing, flight, Time(0));
         d.handle_vehicle(&Event::Connected {

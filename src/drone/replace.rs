@@ -329,14 +329,7 @@ mod tests {
         let text = include_str!("../../tests/missions/gcs_small.toml");
         let mission = Mission::parse(text, std::path::Path::new("gcs_small.toml")).unwrap();
         let instance = Instance::generate(&mission, mission.mission.seed);
-        let flight = Flight {
-            follower_alt_m: 40.0,
-            orbit_speed_mps: 5.0,
-            leader_alt_m: 120.0,
-            leader_loiter_radius_m: 80.0,
-            takeoff_deadline_s: 60.0,
-            separation_m: 15.0,
-        };
+        let flight = Flight::defaults();
         let timing = Timing::from_section(&mission.protocol);
         let mut d = Drone::new(Role::Follower(3), &instance, timing, flight, Time(0));
         d.station = Some(Assign {

@@ -46,16 +46,16 @@ pub struct Track {
     pub to: Vec2,
 }
 
-/// Horizontal distance from `p` to the segment `a`-`b`, metres.
-fn to_segment(p: Vec2, a: Vec2, b: Vec2) -> f64 {
+/// Horizontal distance from `p` to the segment `a`-`b`, and how far along
+/// it from `a` the closest point lies, metres.
+pub(super) fn to_segment(p: Vec2, a: Vec2, b: Vec2) -> (f64, f64) {
     let ab = b - a;
-    let len2 = ab.norm_squared();
-    let t = if len2 > 0.0 {
-        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p - (a + ab * t)).norm()
+    let len = ab.norm();
+    if len == 0.0 {
+        return ((p - a).norm(), 0.0);
+    }
+    let along = ((p - a).dot(&ab) / len).clamp(0.0, len);
+    ((p - (a + ab * (along / len))).norm(), along)
 }
 
 /// The closest approach, metres, of `track` flown at `alt_m` to the orbits
@@ -74,7 +74,7 @@ fn clearance_m(
             if (co.id, sp.sector) == (track.coalition, track.sector) {
                 continue;
             }
-            let across = (to_segment(sp.pos, track.from, track.to) - orbit_radius_m).max(0.0);
+            let across = (to_segment(sp.pos, track.from, track.to).0 - orbit_radius_m).max(0.0);
             let up = alt_m - layers::follower_alt_m(flight, co.id, sp.sector, sectors);
             closest = closest.min(across.hypot(up));
         }
@@ -139,14 +139,7 @@ mod tests {
     use crate::coalition::value::Requirement;
 
     fn flight() -> Flight {
-        Flight {
-            follower_alt_m: 40.0,
-            orbit_speed_mps: 5.0,
-            leader_alt_m: 120.0,
-            leader_loiter_radius_m: 80.0,
-            takeoff_deadline_s: 60.0,
-            separation_m: 15.0,
-        }
+        Flight::defaults()
     }
 
     /// Coalitions of three sectors on a line: coalition `k`'s sector `s`
