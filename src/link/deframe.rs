@@ -455,11 +455,22 @@ fn judge<M: Message>(f: &[u8]) -> Verdict {
     }
 }
 
-/// CRC-16/MCRF4XX (the X.25 accumulation of the MAVLink spec) of `data`
-/// followed by `extra`: the crate's [`mavlink::calculate_crc`], by the name
-/// the deframer and the harnesses use.
+/// The MAVLink CRC: CRC-16/MCRF4XX (the X.25 accumulation of the MAVLink
+/// spec: polynomial 0x1021 reflected, initial 0xFFFF, no final XOR), from a
+/// table sliced 16 bytes at a time.
+const MAVLINK_CRC: crc::Crc<u16, crc::Table<16>> =
+    crc::Crc::<u16, crc::Table<16>>::new(&crc::CRC_16_MCRF4XX);
+
+/// CRC-16/MCRF4XX of `data` followed by `extra`, the value
+/// [`mavlink::calculate_crc`] gives (a test holds them equal), from the
+/// `crc` crate's sliced table: every frame of a simulated mission is
+/// checked here, and the byte-at-a-time CRC was a tenth of its time
+/// (docs/benchmarks.md).
 pub fn crc16(data: &[u8], extra: u8) -> u16 {
-    mavlink::calculate_crc(data, extra)
+    let mut digest = MAVLINK_CRC.digest();
+    digest.update(data);
+    digest.update(&[extra]);
+    digest.finalize()
 }
 
 #[cfg(test)]
@@ -583,6 +594,20 @@ mod tests {
         assert_eq!(crc16(b"12345678", b'9'), 0x6F91);
         // A HEARTBEAT's CRC_EXTRA is 50.
         assert_eq!(crc16(&[], 50), 0x1D16);
+    }
+
+    #[test]
+    fn crc_equals_the_mavlink_crates_for_every_length_and_extra() {
+        let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(7);
+        let data: Vec<u8> = (0..300).map(|_| rng.random()).collect();
+        for len in 0..data.len() {
+            let extra = len as u8;
+            assert_eq!(
+                crc16(&data[..len], extra),
+                mavlink::calculate_crc(&data[..len], extra),
+                "{len} bytes"
+            );
+        }
     }
 
     #[test]
