@@ -97,52 +97,20 @@ pub struct SeparationReport {
 /// The separation watch over one flight.
 #[derive(Debug, Clone)]
 pub struct Separation {
+    /// Each vehicle's last two reports, by system id (sorted).
+    last: Vec<(u8, Option<Fix>, Fix)>,
+    closer: Closest,
+}
+
+/// The approaches found: the closest, and each pair's under the minimum.
+#[derive(Debug, Clone)]
+struct Closest {
     min_m: f64,
-    /// Each vehicle's last two reports.
-    last: BTreeMap<u8, (Option<Fix>, Fix)>,
     closest: Option<Approach>,
     pairs: BTreeMap<(u8, u8), Approach>,
 }
 
-impl Separation {
-    /// A watch that counts pairs closer than `min_m` metres.
-    pub fn new(min_m: f64) -> Separation {
-        Separation {
-            min_m,
-            last: BTreeMap::new(),
-            closest: None,
-            pairs: BTreeMap::new(),
-        }
-    }
-
-    /// Vehicle `sysid` reported `fix` (each vehicle's reports in time order).
-    pub fn observe(&mut self, sysid: u8, fix: Fix) {
-        let prev = self.last.get(&sysid).map(|&(_, latest)| latest);
-        self.last.insert(sysid, (prev, fix));
-        let mut seen = Vec::new();
-        for (&other, &(gp, g)) in &self.last {
-            if other == sysid {
-                continue;
-            }
-            // The other's latest report lies on this vehicle's new segment.
-            if let Some(p) = prev.filter(|p| g.t > p.t && g.airborne) {
-                if let Some(q) = between(&p, &fix, g.t) {
-                    seen.push((other, g.t, dist(&q, &g.p)));
-                }
-            }
-            // This report lies on the other's latest segment (reports of
-            // different vehicles arriving out of time order).
-            if let Some(gp) = gp.filter(|gp| fix.t > gp.t && fix.t < g.t && fix.airborne) {
-                if let Some(q) = between(&gp, &g, fix.t) {
-                    seen.push((other, fix.t, dist(&q, &fix.p)));
-                }
-            }
-        }
-        for (other, t, d) in seen {
-            self.record(sysid, other, t, d);
-        }
-    }
-
+impl Closest {
     fn record(&mut self, a: u8, b: u8, t: f64, d: f64) {
         let pair = (a.min(b), a.max(b));
         let here = Approach {
@@ -161,13 +129,61 @@ impl Separation {
             }
         }
     }
+}
+
+impl Separation {
+    /// A watch that counts pairs closer than `min_m` metres.
+    pub fn new(min_m: f64) -> Separation {
+        Separation {
+            last: Vec::new(),
+            closer: Closest {
+                min_m,
+                closest: None,
+                pairs: BTreeMap::new(),
+            },
+        }
+    }
+
+    /// Vehicle `sysid` reported `fix` (each vehicle's reports in time order).
+    pub fn observe(&mut self, sysid: u8, fix: Fix) {
+        let prev = match self.last.binary_search_by_key(&sysid, |e| e.0) {
+            Ok(k) => {
+                let e = &mut self.last[k];
+                let prev = e.2;
+                (e.1, e.2) = (Some(prev), fix);
+                Some(prev)
+            }
+            Err(k) => {
+                self.last.insert(k, (sysid, None, fix));
+                None
+            }
+        };
+        for &(other, gp, g) in &self.last {
+            if other == sysid {
+                continue;
+            }
+            // The other's latest report lies on this vehicle's new segment.
+            if let Some(p) = prev.filter(|p| g.t > p.t && g.airborne) {
+                if let Some(q) = between(&p, &fix, g.t) {
+                    self.closer.record(sysid, other, g.t, dist(&q, &g.p));
+                }
+            }
+            // This report lies on the other's latest segment (reports of
+            // different vehicles arriving out of time order).
+            if let Some(gp) = gp.filter(|gp| fix.t > gp.t && fix.t < g.t && fix.airborne) {
+                if let Some(q) = between(&gp, &g, fix.t) {
+                    self.closer.record(sysid, other, fix.t, dist(&q, &fix.p));
+                }
+            }
+        }
+    }
 
     /// What was seen so far.
     pub fn report(&self) -> SeparationReport {
         SeparationReport {
-            min_m: self.min_m,
-            closest: self.closest,
-            pairs_closer: self.pairs.values().copied().collect(),
+            min_m: self.closer.min_m,
+            closest: self.closer.closest,
+            pairs_closer: self.closer.pairs.values().copied().collect(),
         }
     }
 }

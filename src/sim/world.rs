@@ -271,7 +271,10 @@ impl World {
     }
 
     /// When anything is next due.
-    fn next_event(&self) -> f64 {
+    /// The time of the next event, and the earliest a vehicle or a
+    /// companion is due (so that a pass for a delivery alone skips the
+    /// drones).
+    fn next_event(&self) -> (f64, f64) {
         let mut t = self.next_tick;
         if let Some(f) = self.pending.front() {
             t = t.min(f.at_s);
@@ -279,36 +282,42 @@ impl World {
         if let Some(m) = self.medium.poll_timeout() {
             t = t.min(m.secs());
         }
+        let mut drones = f64::INFINITY;
         for d in &self.drones {
             if d.vehicle.alive() {
-                t = t.min(d.vehicle.next_wakeup());
+                drones = drones.min(d.vehicle.next_wakeup());
             }
-            t = t.min(d.wake);
+            drones = drones.min(d.wake);
         }
-        t
+        (t.min(drones), drones)
     }
 
     /// One pass: everything due by the next event time. Returns false once
     /// the tracker says the mission is done (or `limit_s` passed).
     pub fn step(&mut self, limit_s: f64) -> bool {
-        let next = self.next_event();
+        let (next, drones_due) = self.next_event();
         // What is due now was handled in the last pass.
         let now = next.max(self.now + 1e-3);
         self.checks.time(self.now, now);
         self.now = now;
+        let mut faulted = false;
         while self.pending.front().is_some_and(|f| f.at_s <= now) {
             let f = self.pending.pop_front().expect("a fault is due");
             self.apply(f, now);
+            faulted = true;
         }
-        for i in 0..self.drones.len() {
-            if self.drones[i].vehicle.alive() && self.drones[i].vehicle.next_wakeup() <= now {
-                self.step_vehicle(i, now);
-            }
-            if self.drones[i].wake <= now {
-                if let Some(c) = self.drones[i].companion.as_mut() {
-                    c.handle_timeout(now);
+        // No drone is due (a fault may have changed that): nothing to scan.
+        if faulted || drones_due <= now {
+            for i in 0..self.drones.len() {
+                if self.drones[i].vehicle.alive() && self.drones[i].vehicle.next_wakeup() <= now {
+                    self.step_vehicle(i, now);
                 }
-                self.flush(i, now);
+                if self.drones[i].wake <= now {
+                    if let Some(c) = self.drones[i].companion.as_mut() {
+                        c.handle_timeout(now);
+                    }
+                    self.flush(i, now);
+                }
             }
         }
         let t = Time::from_secs(now);
