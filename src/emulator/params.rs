@@ -28,9 +28,22 @@ pub struct Param {
     pub kind: MavParamType,
 }
 
-/// The table, in index order.
+/// The table, in index order, and its names' keys ([`key`]) sorted, each
+/// with its index: a lookup is a binary search over integers (the vehicles
+/// look up their fence and speed parameters at every physics tick).
 #[derive(Debug, Clone, Default)]
-pub struct Params(Vec<Param>);
+pub struct Params(Vec<Param>, Vec<(u128, usize)>);
+
+/// A parameter name of at most 16 bytes as one integer, zero-padded (as
+/// PARAM_VALUE's `param_id`); longer names have none.
+fn key(name: &str) -> Option<u128> {
+    let b = name.as_bytes();
+    (b.len() <= 16).then(|| {
+        let mut k = [0u8; 16];
+        k[..b.len()].copy_from_slice(b);
+        u128::from_le_bytes(k)
+    })
+}
 
 /// Why PARAM_SET was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -46,15 +59,26 @@ pub enum ParamError {
 impl Params {
     /// From `(name, value, type)` rows.
     pub fn new(rows: &[(&'static str, f32, MavParamType)]) -> Params {
-        Params(
-            rows.iter()
-                .map(|(name, value, kind)| Param {
-                    name,
-                    value: *value,
-                    kind: *kind,
-                })
-                .collect(),
-        )
+        let mut keys: Vec<(u128, usize)> = rows
+            .iter()
+            .enumerate()
+            .map(|(i, (name, ..))| {
+                let k = key(name).expect("parameter names have at most 16 characters");
+                (k, i)
+            })
+            .collect();
+        keys.sort_unstable();
+        // A name given twice is found at its first row.
+        keys.dedup_by_key(|e| e.0);
+        let params = rows
+            .iter()
+            .map(|(name, value, kind)| Param {
+                name,
+                value: *value,
+                kind: *kind,
+            })
+            .collect();
+        Params(params, keys)
     }
 
     /// Number of parameters.
@@ -74,7 +98,9 @@ impl Params {
 
     /// Index of `name`.
     pub fn find(&self, name: &str) -> Option<usize> {
-        self.0.iter().position(|p| p.name == name)
+        let k = key(name)?;
+        let at = self.1.binary_search_by_key(&k, |&(x, _)| x).ok()?;
+        Some(self.1[at].1)
     }
 
     /// Parameter at `index`.
@@ -178,5 +204,26 @@ impl ParamRequest {
             ParamRequest::Read(i) => vec![i],
             ParamRequest::Set { name, value } => set(&name, value).into_iter().collect(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_found_whole_and_only_whole() {
+        let t = MavParamType::MAV_PARAM_TYPE_REAL32;
+        let p = Params::new(&[
+            ("FENCE", 1.0, t),
+            ("FENCE_ALT_MAX", 2.0, t),
+            ("ABCDEFGHIJKLMNOP", 3.0, t),
+        ]);
+        assert_eq!(p.find("FENCE_ALT_MAX"), Some(1));
+        assert_eq!(p.get("ABCDEFGHIJKLMNOP"), 3.0);
+        assert_eq!(p.get("FENCE"), 1.0);
+        assert_eq!(p.find("FENCE_ALT"), None);
+        assert_eq!(p.find("ABCDEFGHIJKLMNOPQ"), None);
+        assert_eq!(p.find(""), None);
     }
 }
