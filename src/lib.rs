@@ -52,8 +52,9 @@
 //! - [`companion`]: its tokio driver, the onboard program: the autopilot
 //!   link, the swarm socket and the clock.
 //! - [`fleet`]: `firewatch run`: emulated fleet, the tokio driver of the
-//!   [`medium`] and companions on loopback, the coverage tracker, its
-//!   progress snapshots, tlogs and the report.
+//!   [`medium`] and companions on loopback, the coverage tracker (with each
+//!   place's coverage over time), its progress snapshots, tlogs and the
+//!   report.
 //! - [`emulate`]: its IO shell: tokio tasks serving each vehicle on the ports
 //!   SITL uses.
 //! - [`report`]: pictures (PNG and SVG), GeoJSON and JSON results.

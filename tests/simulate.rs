@@ -126,6 +126,23 @@ fn a_follower_killed_mid_mission_is_replaced_and_coverage_restored() {
         .expect("coalition 0 sector 0 covered");
     assert_ne!(holder["drone"], 6);
     assert_eq!(flown.len(), 9);
+    // The place's gap is the report's one gap, as long as the restoration
+    // took, and the time-weighted coverage shows it.
+    let c = &r["coverage"];
+    let gaps = c["gaps"].as_array().unwrap();
+    assert_eq!(gaps.len(), 1, "{gaps:?}");
+    let g = &gaps[0];
+    assert_eq!(
+        (g["coalition"].as_u64(), g["sector"].as_u64()),
+        (Some(0), Some(0))
+    );
+    assert_eq!(g["closed"], true);
+    assert_eq!((f(g, "from_s"), f(g, "to_s")), (lost, back));
+    assert_eq!(f(c, "longest_gap_s"), back - lost);
+    let (from, to) = (f(c, "from_s"), f(c, "to_s"));
+    let expected = 1.0 - (back - lost) / (to - from) / 9.0;
+    let tw = f(c, "time_weighted");
+    assert!((tw - expected).abs() < 1e-9, "{tw} against {expected}");
 }
 
 #[test]

@@ -3,8 +3,10 @@
 //! companion per drone ([`crate::companion`]: tasks of the runner, or
 //! processes of their own with [`processes`]), all speaking real MAVLink
 //! over loopback sockets, in simulated time; the runner watches the
-//! companions' reports and writes what was flown ([`report`]).
+//! companions' reports and writes what was flown ([`report`]), with the
+//! coverage of every place over time ([`coverage`]).
 
+pub mod coverage;
 pub mod observe;
 pub mod processes;
 pub mod progress;

@@ -7,6 +7,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
+use super::coverage::{CoverageReport, Timeline};
 use super::radio::RadioStats;
 use crate::coalition::assignment::Assigned;
 use crate::coalition::Instance;
@@ -46,6 +47,7 @@ pub struct Tracker {
     coalitions: usize,
     seen: BTreeMap<u8, f64>,
     now: f64,
+    timeline: Timeline,
 }
 
 /// A follower that took the lead of a coalition whose leader failed.
@@ -70,6 +72,12 @@ impl Tracker {
         Tracker {
             places: inst.places().len(),
             coalitions: inst.coalitions.len(),
+            timeline: Timeline::new(
+                inst.places()
+                    .iter()
+                    .map(|p| (p.coalition, p.sector))
+                    .collect(),
+            ),
             ..Default::default()
         }
     }
@@ -123,7 +131,14 @@ impl Tracker {
     /// [`STATUS_STALE_S`] stop counting (a dead drone covers nothing).
     pub fn tick(&mut self, t: f64) {
         self.now = self.now.max(t);
-        let c = self.covered();
+        let flown = self.flown();
+        let c = if self.places == 0 {
+            1.0
+        } else {
+            flown.len() as f64 / self.places as f64
+        };
+        let held: Vec<(usize, usize)> = flown.iter().map(|a| (a.coalition, a.sector)).collect();
+        self.timeline.update(self.now, &held);
         if self.coverage.last().is_none_or(|(_, f)| *f != c) {
             self.coverage.push((self.now, c));
         }
@@ -143,6 +158,12 @@ impl Tracker {
         } else {
             self.led_since = None;
         }
+    }
+
+    /// Coverage over time and place by place, to the last instant the
+    /// tracker was told of.
+    pub fn coverage_report(&self) -> CoverageReport {
+        self.timeline.report(self.now, self.coverage.clone())
     }
 
     /// Fraction of the places with an orbiting follower.
@@ -353,8 +374,10 @@ pub struct RunReport {
     pub formation_s: Option<f64>,
     /// Wall seconds the run took.
     pub wall_s: f64,
-    /// (simulated s, fraction of places covered).
-    pub coverage: Vec<(f64, f64)>,
+    /// Coverage over time (the fraction of places covered at every
+    /// change), the time-weighted coverage from the first full coverage to
+    /// the end, the longest gap, each place's coverage and every gap.
+    pub coverage: CoverageReport,
     /// Members per coalition at the end.
     pub members: Vec<usize>,
     /// Places of the mission (every coalition's sectors).
@@ -430,6 +453,23 @@ impl RunReport {
             self.places,
             self.members
         );
+        if let Some(from) = self.coverage.from_s {
+            let longest = self
+                .coverage
+                .gaps
+                .iter()
+                .max_by(|a, b| a.secs().total_cmp(&b.secs()))
+                .map_or(String::new(), |g| {
+                    format!(" (coalition {} sector {})", g.coalition, g.sector)
+                });
+            s += &format!(
+                "watch: time-weighted coverage {:.4} from {from:.1} s to {:.1} s (simulated), {} gaps, the longest {:.1} s{longest}\n",
+                self.coverage.time_weighted,
+                self.coverage.to_s,
+                self.coverage.gaps.len(),
+                self.coverage.longest_gap_s
+            );
+        }
         s += &format!(
             "leaders: loiter radius {:.0} m asked, {:.1} m as their autopilot flies it\n",
             self.leader_loiter_radius_m, self.leader_flown_radius_m

@@ -361,7 +361,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
         full_coverage_s: tracker.full_at,
         formation_s: tracker.formed_at,
         wall_s: wall.elapsed().as_secs_f64(),
-        coverage: tracker.coverage.clone(),
+        coverage: tracker.coverage_report(),
         members,
         places: tracker.places(),
         flown_assignment_m: assignment.total_distance(&reported),

@@ -127,7 +127,7 @@ pub fn simulate(
         full_coverage_s: t.full_at,
         formation_s: t.formed_at,
         wall_s: wall.elapsed().as_secs_f64(),
-        coverage: t.coverage.clone(),
+        coverage: t.coverage_report(),
         members,
         places: t.places(),
         flown_assignment_m: assignment.total_distance(&reported),
