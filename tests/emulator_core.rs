@@ -2,7 +2,8 @@
 //! real ArduCopter gives.
 
 use firewatch::emulator::arducopter::{mode, ArduCopter, VehicleFault};
-use firewatch::emulator::{command_long, Boot};
+use firewatch::emulator::reboot::COLD_BOOT_SILENT_S;
+use firewatch::emulator::{command_long, Boot, Vehicle};
 use firewatch::model::GeoOrigin;
 use mavlink::dialects::ardupilotmega::{MavCmd, MavMessage, MavResult};
 use mavlink::MavHeader;
@@ -285,4 +286,57 @@ fn guided_velocity_feed_forward_moves_the_target_and_stops_after_guid_timeout() 
         (stop - (last_target + 4.0 * 2.5)).abs() < 2.5,
         "stopped at {stop}, last target {last_target}"
     );
+}
+
+#[test]
+fn a_landed_copter_gets_a_full_battery_after_the_turnaround_and_boots_with_it() {
+    let mut c = airborne(60.0);
+    c.set_turnaround(Some(120.0));
+    command(
+        &mut c,
+        MavCmd::MAV_CMD_DO_SET_MODE,
+        [1.0, mode::LAND as f32, 0.0, 0.0, 0.0, 0.0, 0.0],
+        60.0,
+    );
+    let mut now = 60.0;
+    while c.armed() && now < 200.0 {
+        now += 0.1;
+        c.step(now);
+        while c.poll_transmit().is_some() {}
+    }
+    assert!(!c.armed(), "landed and disarmed by {now:.1} s");
+    let disarmed = now;
+    let used = c.battery_remaining();
+    assert!(used < 0.99, "{used}");
+    // The crew's swap is due 120 s after the disarm: the pack stays used
+    // until then, then the vehicle is silent for a cold boot and comes
+    // back with a full one.
+    let mut last_heard = now;
+    let mut silence: Option<(f64, f64)> = None;
+    while now < disarmed + 150.0 {
+        now += 0.1;
+        c.step(now);
+        let mut heard = false;
+        while c.poll_transmit().is_some() {
+            heard = true;
+        }
+        if heard {
+            if now - last_heard > 1.5 && silence.is_none() {
+                silence = Some((last_heard, now));
+            }
+            last_heard = now;
+        }
+        if now < disarmed + 119.0 {
+            assert_eq!(c.battery_remaining(), used, "at {now:.1} s");
+        }
+    }
+    let (from, to) = silence.expect("a cold boot's silence");
+    assert!(
+        (from - (disarmed + 120.0)).abs() < 0.3,
+        "silent from {from:.1} s, disarmed at {disarmed:.1} s"
+    );
+    assert!(to - from >= COLD_BOOT_SILENT_S - 0.15, "{from:.1}..{to:.1}");
+    assert_eq!(c.battery_remaining(), 1.0);
+    assert!(!c.armed());
+    assert_eq!(c.mode(), mode::STABILIZE, "booted again");
 }

@@ -162,6 +162,7 @@ pub(super) fn run(a: EmulateArgs) -> Result<(), CliError> {
                     home,
                     flight_time_s: a.flight_time,
                     charge: 1.0,
+                    turnaround_s: None,
                 }],
                 Vec::new(),
                 false,

@@ -58,6 +58,7 @@ pub fn vehicles(mission: &Mission, scenario: &Scenario) -> Vec<VehicleSpec> {
         home: home(k, Vec2::new(LEADER_SPACING_M * k as f64, 0.0)),
         flight_time_s: entry(k).map_or(fleet.leader_flight_time_s, |d| d.endurance_s),
         charge: entry(k).map_or(1.0, |d| d.emulated_charge()),
+        turnaround_s: fleet.turnaround_s,
     });
     let followers = scenario
         .followers
@@ -69,6 +70,7 @@ pub fn vehicles(mission: &Mission, scenario: &Scenario) -> Vec<VehicleSpec> {
             home: home(c + j, f.pos),
             flight_time_s: f.flight_time_s,
             charge: entry(c + j).map_or(1.0, |d| d.emulated_charge()),
+            turnaround_s: fleet.turnaround_s,
         });
     leaders
         .chain(followers)

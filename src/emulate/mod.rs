@@ -62,12 +62,17 @@ pub struct VehicleSpec {
     pub flight_time_s: f64,
     /// Battery charge at start, 0..=1 (1: a full pack).
     pub charge: f64,
+    /// Seconds after which a ground crew swaps the used battery of the
+    /// landed, disarmed vehicle for a full one (`fleet.turnaround_s`);
+    /// none: no swap.
+    pub turnaround_s: Option<f64>,
 }
 
 impl VehicleSpec {
     /// `v` as this spec starts it: its battery charged to
     /// [`VehicleSpec::charge`].
     pub fn started<V: Vehicle>(&self, mut v: V) -> V {
+        v.set_turnaround(self.turnaround_s);
         if self.charge < 1.0 {
             v.inject_fault(crate::emulator::VehicleFault::BatteryCharge(self.charge));
         }
@@ -146,6 +151,7 @@ pub fn row(
                 },
                 flight_time_s,
                 charge: 1.0,
+                turnaround_s: None,
             }
         })
         .collect()

@@ -46,6 +46,11 @@ impl Battery {
         self.used_s += rate * self.drain_factor * dt;
     }
 
+    /// A full pack of the same capacity, as a ground crew puts in.
+    pub fn recharged(&self) -> Battery {
+        Battery::new(self.capacity_s)
+    }
+
     /// Hold `fraction` (clamped to 0..=1) of the capacity from now on.
     pub fn set_charge(&mut self, fraction: f64) {
         let f = if fraction.is_finite() {

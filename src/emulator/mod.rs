@@ -66,6 +66,9 @@ macro_rules! ardupilot_vehicle {
             ) -> Result<usize, $crate::emulator::params::ParamError> {
                 self.set_param(name, value, now)
             }
+            fn set_turnaround(&mut self, after_s: Option<f64>) {
+                self.turnaround = $crate::emulator::reboot::Turnaround::new(after_s);
+            }
         }
     };
 }

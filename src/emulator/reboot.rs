@@ -65,6 +65,43 @@ impl Reboot {
     }
 }
 
+/// A ground crew's battery swap (`fleet.turnaround_s`): a vehicle that
+/// stands landed and disarmed with a used battery gets a full one
+/// `after_s` later, and boots with it: the crew powers it off, swaps the
+/// pack and powers it on, a cold boot (the vehicle counts as powered until
+/// the swap, its companion stays up).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Turnaround {
+    after_s: Option<f64>,
+    waiting_since: Option<f64>,
+}
+
+impl Turnaround {
+    /// A crew that swaps a battery `after_s` after the vehicle stood
+    /// waiting; none: no swap.
+    pub fn new(after_s: Option<f64>) -> Turnaround {
+        Turnaround {
+            after_s,
+            waiting_since: None,
+        }
+    }
+
+    /// True once when the swap is due at `now`; `waiting` says whether the
+    /// vehicle stands landed and disarmed with a used battery now.
+    pub fn due(&mut self, now: f64, waiting: bool) -> bool {
+        let Some(after) = self.after_s.filter(|_| waiting) else {
+            self.waiting_since = None;
+            return false;
+        };
+        let since = *self.waiting_since.get_or_insert(now);
+        if now - since >= after {
+            self.waiting_since = None;
+            return true;
+        }
+        false
+    }
+}
+
 /// The parameters an ArduPilot keeps over a cold boot: `stored`, with the
 /// stream rates (SR0_) of a `fresh` vehicle: the rates a client asked for
 /// are forgotten (docs/autopilot.md: asked again after a reboot).

@@ -53,4 +53,8 @@ pub trait Vehicle: Send + 'static {
     fn inject_fault(&mut self, fault: VehicleFault);
     /// Set a parameter at boot or from a client; returns its index.
     fn set_parameter(&mut self, name: &str, value: f32, now: f64) -> Result<usize, ParamError>;
+    /// A ground crew that swaps a landed, disarmed vehicle's used battery
+    /// for a full one `after_s` later ([`super::reboot::Turnaround`]);
+    /// none: no swap.
+    fn set_turnaround(&mut self, after_s: Option<f64>);
 }

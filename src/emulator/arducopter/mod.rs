@@ -22,7 +22,7 @@ use super::fence::breach::ZoneCache;
 use super::fence::{FenceMonitor, FenceServer, FenceSwitch, Rules};
 use super::multicopter::{Enu, Limits, Multicopter};
 use super::params::{Encoding, ParamError, Params};
-use super::reboot::{self, Reboot};
+use super::reboot::{self, Reboot, Turnaround};
 use super::streams::{data_stream_request, sr0_param_of, stream_group_of, Streams};
 use super::telemetry::{self, Snapshot};
 use crate::model::GeoOrigin;
@@ -135,6 +135,7 @@ pub struct ArduCopter {
     dead: bool,
     gps_lost: bool,
     reboot: Reboot,
+    turnaround: Turnaround,
     streams: Streams,
     /// The fence store and its mission protocol.
     fence: FenceServer,
@@ -217,6 +218,7 @@ impl ArduCopter {
             dead: false,
             gps_lost: false,
             reboot: Reboot::default(),
+            turnaround: Turnaround::default(),
             streams: Streams::default(),
             fence: FenceServer::new(sysid, Rules::ARDUPILOT),
             fence_zones: ZoneCache::default(),
@@ -251,6 +253,11 @@ impl ArduCopter {
     /// Current custom mode.
     pub fn mode(&self) -> u32 {
         self.mode
+    }
+
+    /// The battery's charge left, 0 to 1.
+    pub fn battery_remaining(&self) -> f64 {
+        self.battery.remaining()
     }
 
     /// Armed state.
@@ -330,6 +337,7 @@ impl ArduCopter {
         let mut fresh = ArduCopter::new(self.sysid, self.home, 1.0, at).with_boot(self.boot);
         fresh.params = reboot::kept_params(&self.params, &fresh.params);
         fresh.battery = self.battery.clone();
+        fresh.turnaround = self.turnaround;
         fresh.frame = self.frame;
         fresh.fence = self.fence.clone();
         fresh.gps_lost = self.gps_lost;

@@ -20,6 +20,11 @@ impl ArduPlane {
         if self.dead {
             return;
         }
+        let waiting = !self.armed && self.frame.on_ground() && self.battery.remaining() < 1.0;
+        if self.turnaround.due(now, waiting) {
+            self.battery = self.battery.recharged();
+            self.reboot.request();
+        }
         if self.reboot.take() {
             self.reset(now);
         }

@@ -25,7 +25,7 @@ use super::fence::{FenceMonitor, FenceServer, FenceSwitch, Rules};
 use super::fixedwing::{FixedWing, Limits};
 use super::multicopter::Enu;
 use super::params::{Encoding, ParamError, Params};
-use super::reboot::{self, Reboot};
+use super::reboot::{self, Reboot, Turnaround};
 use super::streams::{data_stream_request, sr0_param_of, stream_group_of, Streams, SR0_PARAMS};
 use super::telemetry::{command_ack, statustext, Snapshot};
 use crate::model::{GeoOrigin, Vec2};
@@ -146,6 +146,7 @@ pub struct ArduPlane {
     dead: bool,
     gps_lost: bool,
     reboot: Reboot,
+    turnaround: Turnaround,
     streams: Streams,
     /// The fence store and its mission protocol.
     fence: FenceServer,
@@ -243,6 +244,7 @@ impl ArduPlane {
             dead: false,
             gps_lost: false,
             reboot: Reboot::default(),
+            turnaround: Turnaround::default(),
             streams: Streams::default(),
             fence: FenceServer::new(sysid, Rules::ARDUPILOT),
             fence_zones: ZoneCache::default(),
@@ -282,6 +284,7 @@ impl ArduPlane {
         let mut fresh = ArduPlane::new(self.sysid, self.home, 1.0, at).with_boot(self.boot);
         fresh.params = reboot::kept_params(&self.params, &fresh.params);
         fresh.battery = self.battery.clone();
+        fresh.turnaround = self.turnaround;
         fresh.frame = self.frame;
         fresh.fence = self.fence.clone();
         fresh.gps_lost = self.gps_lost;

@@ -22,7 +22,7 @@ use super::boot::Boot;
 use super::fence::{FenceMonitor, FenceServer, Rules, Zone};
 use super::multicopter::{Enu, Limits, Multicopter};
 use super::params::{Encoding, ParamError, ParamRequest, Params};
-use super::reboot::{self, Reboot};
+use super::reboot::{self, Reboot, Turnaround};
 use super::streams::{ids, Streams};
 use super::telemetry::{self, Snapshot};
 use super::vehicle::{Link, Vehicle, VehicleFault};
@@ -138,6 +138,7 @@ pub struct Px4 {
     dead: bool,
     gps_lost: bool,
     reboot: Reboot,
+    turnaround: Turnaround,
     ready_sent: bool,
     streams: [Streams; 2],
     /// The fence store and its mission protocol.
@@ -214,6 +215,7 @@ impl Px4 {
             dead: false,
             gps_lost: false,
             reboot: Reboot::default(),
+            turnaround: Turnaround::default(),
             ready_sent: false,
             streams: [Streams::default(), Streams::default()],
             fence: FenceServer::new(sysid, Rules::PX4),
@@ -422,6 +424,7 @@ impl Px4 {
         let mut fresh = Px4::new(self.sysid, self.home, 1.0, at).with_boot(self.boot);
         fresh.params = self.params.clone();
         fresh.battery = self.battery.clone();
+        fresh.turnaround = self.turnaround;
         fresh.frame = self.frame;
         fresh.fence = self.fence.clone();
         fresh.gps_lost = self.gps_lost;
@@ -486,5 +489,8 @@ impl Vehicle for Px4 {
     }
     fn set_parameter(&mut self, name: &str, value: f32, _now: f64) -> Result<usize, ParamError> {
         self.params.set(name, value)
+    }
+    fn set_turnaround(&mut self, after_s: Option<f64>) {
+        self.turnaround = Turnaround::new(after_s);
     }
 }

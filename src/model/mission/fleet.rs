@@ -105,6 +105,11 @@ pub struct FleetSection {
     /// report counts the pairs that came closer. Default 15.
     #[serde(default = "default_separation")]
     pub separation_m: f64,
+    /// Seconds a ground crew takes to swap the used battery of a landed,
+    /// disarmed vehicle for a full one (the emulated vehicles then boot
+    /// with it); none (the default): batteries are not swapped.
+    #[serde(default)]
+    pub turnaround_s: Option<f64>,
     /// The fleet as it is, one entry per drone (`[[fleet.drones]]`); empty:
     /// pads and identities drawn from the seed.
     #[serde(default)]
@@ -127,6 +132,7 @@ impl Default for FleetSection {
             faults: Vec::new(),
             takeoff_deadline_s: default_takeoff_deadline(),
             separation_m: default_separation(),
+            turnaround_s: None,
             drones: Vec::new(),
         }
     }
@@ -272,6 +278,12 @@ impl FleetSection {
                 return Err((name.into(), format!("must be > 0, got {v}")));
             }
         }
+        if let Some(t) = self.turnaround_s.filter(|t| !(t.is_finite() && *t >= 0.0)) {
+            return Err((
+                "fleet.turnaround_s".into(),
+                format!("must be >= 0 seconds, got {t}"),
+            ));
+        }
         for (k, e) in &self.endpoints {
             match k.parse::<usize>() {
                 Ok(i) if i < drones => {}
@@ -353,6 +365,21 @@ mod tests {
             let (field, msg) = f.validate(4).unwrap_err();
             assert_eq!(field, "fleet.takeoff_deadline_s", "{bad}");
             assert!(msg.contains("must be > 0"), "{msg}");
+        }
+    }
+
+    #[test]
+    fn the_turnaround_is_off_by_default_and_never_negative() {
+        let f: FleetSection = toml::from_str("").unwrap();
+        assert_eq!(f.turnaround_s, None);
+        let f: FleetSection = toml::from_str("turnaround_s = 600").unwrap();
+        assert_eq!(f.turnaround_s, Some(600.0));
+        assert!(f.validate(4).is_ok());
+        for bad in ["-1", "nan", "inf"] {
+            let f: FleetSection = toml::from_str(&format!("turnaround_s = {bad}")).unwrap();
+            let (field, msg) = f.validate(4).unwrap_err();
+            assert_eq!(field, "fleet.turnaround_s", "{bad}");
+            assert!(msg.contains(">= 0"), "{msg}");
         }
     }
 }
