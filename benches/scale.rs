@@ -38,6 +38,7 @@ fn synthetic(coalitions: usize, sectors: usize, followers: usize, seed: u64) -> 
         properties: vec![],
         resources: vec![],
         mission_time_s: 900.0,
+        min_stint_s: None,
     };
     let centres: Vec<Vec2> = (0..coalitions).map(|_| pt()).collect();
     let followers = (0..followers)

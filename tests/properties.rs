@@ -61,6 +61,7 @@ fn instance(s: &Small) -> Instance {
         properties: vec![s.need.round()],
         resources: vec![],
         mission_time_s: 300.0,
+        min_stint_s: None,
     };
     let centres: Vec<Vec2> = s
         .coalitions
@@ -262,6 +263,7 @@ fn global_at_a_thousand_followers_costs_at_most_50_frames_each() {
         properties: vec![],
         resources: vec![],
         mission_time_s: 900.0,
+        min_stint_s: None,
     };
     let origin = GeoOrigin {
         lat: 35.0,

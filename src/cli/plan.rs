@@ -154,9 +154,9 @@ fn uncovered(inst: &Instance, rec: &ScenarioRecord) -> Option<String> {
             places.len()
         )
     } else if eligible == 0 {
-        "no follower is eligible: none meets the tasks' properties and can reach a coalition with the mission time left (coalitions.tasks, followers.flight_time_s, mission.mission_time_s)".to_owned()
+        "no follower is eligible: none meets the tasks' properties and can reach a coalition with the time on station left (coalitions.tasks, followers.flight_time_s, mission.mission_time_s, fleet.min_stint_s)".to_owned()
     } else {
-        format!("only {eligible} of {n} followers are eligible and they cannot reach the rest (coalitions.tasks, followers.flight_time_s, mission.mission_time_s)")
+        format!("only {eligible} of {n} followers are eligible and they cannot reach the rest (coalitions.tasks, followers.flight_time_s, mission.mission_time_s, fleet.min_stint_s)")
     };
     Some(format!(
         "{} of {} places stay empty even in the optimum ({}): {reason}",

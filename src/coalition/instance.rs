@@ -236,3 +236,41 @@ impl Instance {
             .any(|c| c.requirement.has_resources())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The Fig. 3 mission over a 2 h watch: its followers' 15 to 30 min
+    /// batteries hold no one the whole watch; with a 10 min shortest stint
+    /// those that reach a coalition with 10 min to spare are eligible.
+    #[test]
+    fn a_shortest_stint_makes_followers_eligible_for_a_watch_longer_than_their_batteries() {
+        let text = include_str!("../../mission_configs/paper_fig3.toml")
+            .replace("mission_time_s = 900", "mission_time_s = 7200");
+        let path = std::path::Path::new("paper_fig3.toml");
+        let eligible = |text: &str| {
+            let m = Mission::parse(text, path).unwrap();
+            let inst = Instance::generate(&m, m.mission.seed);
+            let n = (0..inst.followers().len())
+                .filter(|&j| inst.eligible_anywhere(j))
+                .count();
+            (n, inst)
+        };
+        let (none, _) = eligible(&text);
+        assert_eq!(none, 0);
+        let (some, inst) = eligible(&text.replace("[fleet]\n", "[fleet]\nmin_stint_s = 600\n"));
+        // Eligible by the stint: properties met, transit + 600 s within
+        // the battery.
+        let expected = (0..inst.followers().len())
+            .filter(|&j| {
+                let f = &inst.followers()[j];
+                inst.coalitions.iter().any(|c| {
+                    c.requirement.properties_met(&f.identity.properties)
+                        && (c.centre - f.pos).norm() / f.speed_mps + 600.0 <= f.flight_time_s
+                })
+            })
+            .count();
+        assert!(some > 0 && some == expected, "{some} eligible, {expected} expected");
+    }
+}

@@ -37,8 +37,15 @@ pub struct Requirement {
     pub properties: Vec<f64>,
     /// `R_k`: sum of the tasks' extra-resource needs (0 = not needed).
     pub resources: Vec<f64>,
-    /// Time each member must spend on station, seconds.
+    /// The mission's time on station, seconds (what is left of it, for a
+    /// replacement).
     pub mission_time_s: f64,
+    /// The shortest stint a member must be able to hold, seconds
+    /// (`fleet.min_stint_s`): with it a follower that cannot stay the whole
+    /// mission is still eligible, relieved when its battery runs low; none:
+    /// the paper's rule, the whole mission.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_stint_s: Option<f64>,
 }
 
 impl Requirement {
@@ -64,6 +71,7 @@ impl Requirement {
             properties,
             resources,
             mission_time_s: mission.mission.mission_time_s,
+            min_stint_s: mission.fleet.min_stint_s,
         }
     }
 
@@ -75,10 +83,19 @@ impl Requirement {
             .all(|(i, need)| properties.get(i).copied().unwrap_or(0.0) >= *need)
     }
 
-    /// True when the follower can fly to `centre` and still stay the whole
-    /// mission on station (the paper's `d_jk <= D`).
+    /// The time on station a member must be able to hold, seconds: the
+    /// mission's (the paper's rule), or the shortest stint when that is
+    /// shorter.
+    pub fn on_station_s(&self) -> f64 {
+        self.min_stint_s
+            .map_or(self.mission_time_s, |s| s.min(self.mission_time_s))
+    }
+
+    /// True when the follower can fly to `centre` and still stay on station
+    /// for [`Requirement::on_station_s`] (the paper's `d_jk <= D`: the whole
+    /// mission).
     pub fn reachable(&self, pos: Vec2, speed_mps: f64, flight_time_s: f64, centre: Vec2) -> bool {
-        (centre - pos).norm() / speed_mps + self.mission_time_s <= flight_time_s
+        (centre - pos).norm() / speed_mps + self.on_station_s() <= flight_time_s
     }
 
     /// Feasibility of a follower for a coalition centred at `centre`.
@@ -147,15 +164,24 @@ mod tests {
 
     #[test]
     fn reachability_is_transit_plus_mission_within_flight_time() {
-        let r = Requirement {
+        let mut r = Requirement {
             properties: vec![],
             resources: vec![],
             mission_time_s: 900.0,
+            min_stint_s: None,
         };
         let at = Vec2::new(0.0, 0.0);
         // 3000 m at 10 m/s is 300 s; 300 + 900 = 1200.
         assert!(r.reachable(at, 10.0, 1200.0, Vec2::new(3000.0, 0.0)));
         assert!(!r.reachable(at, 10.0, 1199.0, Vec2::new(3000.0, 0.0)));
+        // A 10-minute stint: 300 + 600 = 900 s of battery suffice.
+        r.min_stint_s = Some(600.0);
+        assert_eq!(r.on_station_s(), 600.0);
+        assert!(r.reachable(at, 10.0, 900.0, Vec2::new(3000.0, 0.0)));
+        assert!(!r.reachable(at, 10.0, 899.0, Vec2::new(3000.0, 0.0)));
+        // A stint longer than what is left of the mission asks for the rest.
+        r.mission_time_s = 100.0;
+        assert_eq!(r.on_station_s(), 100.0);
     }
 
     #[test]

@@ -157,6 +157,7 @@ mod tests {
                         properties: vec![0.0],
                         resources: vec![0.0],
                         mission_time_s: 0.0,
+                        min_stint_s: None,
                     },
                     sectors: Vec::new(),
                 };

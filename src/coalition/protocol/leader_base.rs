@@ -107,7 +107,7 @@ impl LeaderBase {
             centre_x_m: self.co.centre.x as f32,
             centre_y_m: self.co.centre.y as f32,
             radius_m: self.co.radius_m as f32,
-            mission_time_s: r.mission_time_s as f32,
+            mission_time_s: r.on_station_s() as f32,
             required_properties: pack(&r.properties),
             required_resources: pack(&r.resources),
         }

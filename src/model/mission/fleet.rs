@@ -110,6 +110,12 @@ pub struct FleetSection {
     /// with it); none (the default): batteries are not swapped.
     #[serde(default)]
     pub turnaround_s: Option<f64>,
+    /// The shortest time on station a follower must be able to hold to be
+    /// eligible, seconds: a watch longer than every battery is held by
+    /// followers in turn; none (the default): the paper's rule, the whole
+    /// `mission.mission_time_s`.
+    #[serde(default)]
+    pub min_stint_s: Option<f64>,
     /// The fleet as it is, one entry per drone (`[[fleet.drones]]`); empty:
     /// pads and identities drawn from the seed.
     #[serde(default)]
@@ -133,6 +139,7 @@ impl Default for FleetSection {
             takeoff_deadline_s: default_takeoff_deadline(),
             separation_m: default_separation(),
             turnaround_s: None,
+            min_stint_s: None,
             drones: Vec::new(),
         }
     }
@@ -284,6 +291,12 @@ impl FleetSection {
                 format!("must be >= 0 seconds, got {t}"),
             ));
         }
+        if let Some(t) = self.min_stint_s.filter(|t| !(t.is_finite() && *t > 0.0)) {
+            return Err((
+                "fleet.min_stint_s".into(),
+                format!("must be > 0 seconds, got {t}"),
+            ));
+        }
         for (k, e) in &self.endpoints {
             match k.parse::<usize>() {
                 Ok(i) if i < drones => {}
@@ -365,6 +378,21 @@ mod tests {
             let (field, msg) = f.validate(4).unwrap_err();
             assert_eq!(field, "fleet.takeoff_deadline_s", "{bad}");
             assert!(msg.contains("must be > 0"), "{msg}");
+        }
+    }
+
+    #[test]
+    fn the_shortest_stint_is_off_by_default_and_positive() {
+        let f: FleetSection = toml::from_str("").unwrap();
+        assert_eq!(f.min_stint_s, None);
+        let f: FleetSection = toml::from_str("min_stint_s = 600").unwrap();
+        assert_eq!(f.min_stint_s, Some(600.0));
+        assert!(f.validate(4).is_ok());
+        for bad in ["0", "-1", "nan", "inf"] {
+            let f: FleetSection = toml::from_str(&format!("min_stint_s = {bad}")).unwrap();
+            let (field, msg) = f.validate(4).unwrap_err();
+            assert_eq!(field, "fleet.min_stint_s", "{bad}");
+            assert!(msg.contains("> 0"), "{msg}");
         }
     }
 
