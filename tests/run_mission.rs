@@ -101,7 +101,13 @@ fn fig3_with_arducopter_followers_reaches_full_coverage_at_the_optimum() {
     let tlog = std::fs::read(out.join("tlog/4.tlog")).unwrap();
     assert!(tlog.len() > 10_000);
     assert_eq!(tlog[8], 0xFD, "a MAVLink 2 frame after the timestamp");
-    for f in ["mission.png", "mission.svg", "mission.geojson"] {
+    for f in [
+        "mission.png",
+        "mission.svg",
+        "coverage.png",
+        "coverage.svg",
+        "mission.geojson",
+    ] {
         assert!(Path::new(&out.join(f)).exists(), "{f}");
     }
     // Kept apart (issue 12): the tlogs' closest approach between airborne

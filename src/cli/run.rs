@@ -110,6 +110,8 @@ pub(super) fn run_cmd(a: RunArgs) -> Result<(), CliError> {
         &a.out.join("mission"),
     )
     .context("cannot draw the mission")?;
+    crate::report::coverage::draw_timeline(&report.coverage, &a.out.join("coverage"))
+        .context("cannot draw the coverage timeline")?;
     let mut geo = crate::report::geojson::plan(&inst, &[(Method::Auction, &flown)]);
     crate::report::geojson::add_tracks(&mut geo, &inst, &report);
     let path = a.out.join("mission.geojson");
@@ -119,7 +121,7 @@ pub(super) fn run_cmd(a: RunArgs) -> Result<(), CliError> {
     )
     .with_context(|| format!("cannot write {}", path.display()))?;
     println!(
-        "wrote {}/report.json, mission.png, mission.svg, mission.geojson, tlog/*.tlog",
+        "wrote {}/report.json, mission.png, mission.svg, coverage.png, coverage.svg, mission.geojson, tlog/*.tlog",
         a.out.display()
     );
     if report.goal_met {

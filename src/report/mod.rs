@@ -23,6 +23,7 @@ macro_rules! png_and_svg {
     }};
 }
 
+pub mod coverage;
 pub mod fig3;
 pub mod fig4;
 pub mod geojson;
