@@ -48,6 +48,7 @@ mod perimeter;
 mod progress;
 mod properties;
 mod reboot;
+mod relief;
 mod return_band;
 mod roster;
 mod run_mission;

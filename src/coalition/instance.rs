@@ -271,6 +271,9 @@ mod tests {
                 })
             })
             .count();
-        assert!(some > 0 && some == expected, "{some} eligible, {expected} expected");
+        assert!(
+            some > 0 && some == expected,
+            "{some} eligible, {expected} expected"
+        );
     }
 }

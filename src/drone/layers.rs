@@ -113,6 +113,26 @@ pub fn follower_alt_m(flight: &Flight, coalition: usize, sector: usize, sectors:
     flight.follower_alt_m + band as f64 * flight.separation_m
 }
 
+/// The band a relief waits in over the sector of a member it relieves
+/// ([`super::replace::Relief`]), metres above home: two bands above the
+/// sector's (two below when there is no room above, one away when there
+/// is neither), so that the two circles over one point are two
+/// separations apart in height until the member leaves.
+pub fn relief_alt_m(flight: &Flight, coalition: usize, sector: usize, sectors: usize) -> f64 {
+    let b = bands(flight);
+    let band = (coalition * sectors.max(1) + sector) % b;
+    let away = if band + 2 < b {
+        band + 2
+    } else if band >= 2 {
+        band - 2
+    } else if band + 1 < b {
+        band + 1
+    } else {
+        band.saturating_sub(1)
+    };
+    flight.follower_alt_m + away as f64 * flight.separation_m
+}
+
 /// The lowest return band, metres above home: below it a follower returns
 /// with RTL.
 pub const RETURN_BAND_MIN_M: f64 = 10.0;

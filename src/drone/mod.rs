@@ -181,6 +181,14 @@ pub struct Drone {
     heard: launch::Heard,
     /// The band a takeoff from the ground climbs to, until it took off.
     launching_to_m: Option<f64>,
+    /// The followers of the fire report (their pads, speeds and flight
+    /// times): what a leader reckons its members' reliefs from.
+    pads: Vec<crate::model::Follower>,
+    /// A relief orbiting in the relief band ([`layers::relief_alt_m`]).
+    in_relief_band: bool,
+    /// Whether this member relieves another (decided by the first roster
+    /// that names it: [`Drone::note_relief`]); none before.
+    is_relief: Option<bool>,
 }
 
 impl Drone {
@@ -261,6 +269,9 @@ impl Drone {
             },
             heard: launch::Heard::default(),
             launching_to_m: None,
+            pads: instance.followers().to_vec(),
+            in_relief_band: false,
+            is_relief: None,
         };
         if let Role::Leader(_) = role {
             // Leaders fly to the fire at once and form their coalition
@@ -439,7 +450,18 @@ impl Drone {
             );
         }
         if let Some(r) = &self.round {
-            if r.done() {
+            if r.done() && roster.reliefs.contains_key(&r.sector) {
+                tracing::info!(
+                    leader = co.id,
+                    follower = ?r.recruit(),
+                    sector = r.sector,
+                    t = now.secs(),
+                    "relief recruited"
+                );
+                changed |= r.recruit().is_some();
+                roster.relief_recruited(r.sector, r.recruit(), now);
+                self.round = None;
+            } else if r.done() {
                 if let Some(j) = r.recruit() {
                     tracing::info!(
                         leader = co.id,
@@ -475,11 +497,38 @@ impl Drone {
                 "member back on its sector"
             );
         }
-        let due = if self.round.is_none() {
+        let mut due = if self.round.is_none() {
             roster.next_open(now)
         } else {
             None
         };
+        // With no sector empty, a member about to run low is relieved
+        // (one relief round at a time, as any round).
+        if self.round.is_none() && due.is_none() {
+            let busy = |j: usize, s: usize, r: &replace::Roster| {
+                r.reliefs.contains_key(&s) || r.reliefs.values().any(|x| x.recruit == Some(j))
+            };
+            let wanted = roster.members.iter().find(|&(&j, m)| {
+                !busy(j, m.sector, roster) && replace::relief_due(co, &self.pads, j, m, now)
+            });
+            if let Some((&j, m)) = wanted {
+                tracing::info!(
+                    leader = co.id,
+                    follower = j,
+                    sector = m.sector,
+                    battery_s = ?m.battery_s,
+                    t = now.secs(),
+                    "member runs low; recruiting its relief"
+                );
+                let s = m.sector;
+                roster.relieve(j, s);
+            }
+            due = roster
+                .reliefs
+                .keys()
+                .copied()
+                .find(|&s| roster.relief_round_due(s, now));
+        }
         if let Some(s) = due {
             // A replacement holds the sector for what is left of the
             // mission, not for all of it; a sector the formation left
@@ -519,14 +568,29 @@ impl Drone {
         match from {
             Addr::Follower(j) => {
                 let led = self.led();
+                let mut handed = false;
                 if let (Some(roster), Some(k)) = (&mut self.roster, led) {
                     let gone = matches!(phase, Phase::Returning | Phase::Landed | Phase::Failed);
                     roster.heard(j as usize, gone, battery_s, now);
                     if phase == Phase::Orbiting {
                         if let Some((_, s)) = station.filter(|&(c, _)| c == k) {
                             roster.orbiting_here(j as usize, s, now);
+                            if let Some(old) = roster.relief_orbits(j as usize, s) {
+                                tracing::info!(
+                                    leader = k,
+                                    relief = j,
+                                    member = old,
+                                    sector = s,
+                                    t = now.secs(),
+                                    "relief on station; the member it relieves leaves"
+                                );
+                                handed = true;
+                            }
                         }
                     }
+                }
+                if handed {
+                    self.roster_changed(now);
                 }
             }
             Addr::Leader(k) => {
@@ -642,6 +706,7 @@ impl Drone {
                         .filter(|a| a.leader == leader && a.sector == sector);
                     if let Some(a) = offer {
                         self.station = Some(a);
+                        self.is_relief = None;
                         if let Role::Follower(j) = self.role {
                             self.watch =
                                 Some(succession::Watch::new(a.leader as usize, j, self.last_now));
@@ -652,6 +717,13 @@ impl Drone {
                 }
             }
         }
+    }
+
+    /// A relief's band over its station ([`layers::relief_alt_m`]).
+    fn relief_alt_m(&self, a: &Assign) -> f64 {
+        let c = a.leader as usize;
+        let sectors = self.coalitions.get(c).map_or(1, |co| co.sectors.len());
+        layers::relief_alt_m(&self.flight, c, a.sector as usize, sectors)
     }
 
     /// A follower's band for its station ([`layers`]).
@@ -674,6 +746,14 @@ impl Drone {
             from: m.me().pos,
             to: Vec2::new(a.x_m as f64, a.y_m as f64),
         };
+        if self.is_relief == Some(true) {
+            return transit::relief_transit_alt_m(
+                &self.flight,
+                &self.coalitions,
+                self.orbit_radius_m,
+                &track,
+            );
+        }
         transit::transit_alt_m(&self.flight, &self.coalitions, self.orbit_radius_m, &track)
     }
 
@@ -693,6 +773,20 @@ impl Drone {
             Role::Follower(_) => {
                 let a = self.station?;
                 let (lat, lon) = self.origin.to_wgs84(Vec2::new(a.x_m as f64, a.y_m as f64));
+                if self.in_relief_band {
+                    return Some(Intent::Orbit {
+                        lat,
+                        lon,
+                        alt_m: self.relief_alt_m(&a),
+                        radius_m: if a.orbit_radius_m > 0.0 {
+                            a.orbit_radius_m as f64
+                        } else {
+                            self.orbit_radius_m
+                        },
+                        speed_mps: self.flight.orbit_speed_mps,
+                        clockwise: true,
+                    });
+                }
                 Some(Intent::Orbit {
                     lat,
                     lon,
@@ -766,7 +860,24 @@ impl Drone {
             Event::Arrived
                 if matches!(self.role, Role::Follower(_)) && self.phase == Phase::Transit =>
             {
-                self.intents.extend(self.station_intent());
+                // A relief arriving while the member it relieves still
+                // orbits changes height over the sector point (30 m from
+                // the member's circle) to the relief band, then orbits
+                // there (`replace::Relief`).
+                match self.station {
+                    Some(a) if !self.in_relief_band && self.relieving() => {
+                        self.in_relief_band = true;
+                        let (lat, lon) =
+                            self.origin.to_wgs84(Vec2::new(a.x_m as f64, a.y_m as f64));
+                        self.intents.push(Intent::GoTo {
+                            lat,
+                            lon,
+                            alt_m: self.relief_alt_m(&a),
+                            speed_mps: self.flight.orbit_speed_mps,
+                        });
+                    }
+                    _ => self.intents.extend(self.station_intent()),
+                }
             }
             // A drone sent home does not take its station back.
             Event::Orbiting | Event::Arrived

@@ -9,7 +9,7 @@
 
 use std::collections::BTreeMap;
 
-use super::{Drone, Phase};
+use super::{Drone, Phase, Role};
 use crate::coalition::instance::Coalition;
 use crate::coalition::protocol::auction_leader::AuctionLeader;
 use crate::coalition::protocol::{Leader, Machine, Message, Time, Timing, Transmit};
@@ -29,7 +29,131 @@ pub const ROUND_RETRY_S: f64 = 20.0;
 /// coalition formed with no member under 87 % loss).
 pub const FORMATION_RETRIES: u32 = 1;
 
+/// Seconds a relief needs besides its transit (relief rotation,
+/// [`Roster::reliefs`]): a round of a few seconds, a takeoff and climb of
+/// about half a minute, the change of height over the sector point, and a
+/// margin; its transit is reckoned as the median of the fire report's
+/// followers' from their pads ([`relief_due`]).
+pub const RELIEF_LEAD_S: f64 = 120.0;
+
+/// The share of a follower's full flight time it keeps when it leaves for
+/// home, beyond the flight home: above the autopilots' low-battery
+/// failsafes (ArduCopter's BATT_LOW_MAH or BATT_LOW_TIMER set by the
+/// mission, PX4's BAT_LOW_THR 15 %; the emulator's 20 %), so that a relief
+/// comes before the autopilot takes the vehicle home on its own.
+pub const RELIEF_RESERVE: f64 = 0.25;
+
+/// A member's relief under way: the member holds its sector until its
+/// recruit orbits it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Relief {
+    /// The member relieved.
+    pub member: usize,
+    /// The follower recruited to relieve it, once a round found one: a
+    /// member of the same sector from then on.
+    pub recruit: Option<usize>,
+    /// When the next round may look, after one found nobody.
+    pub retry_at: Option<Time>,
+}
+
+/// True when the leader of `co` should recruit a relief for `member`
+/// (follower `j` of the fire report's `pads`) at `now`: in a watch of
+/// stints (`fleet.min_stint_s`), when the member must leave before the
+/// mission ends and its time on station left (before it keeps
+/// [`RELIEF_RESERVE`] of its flight time and its flight home) is down to
+/// what a relief needs: [`RELIEF_LEAD_S`] and the median transit to the
+/// sector point from the pads.
+pub fn relief_due(
+    co: &Coalition,
+    pads: &[crate::model::Follower],
+    j: usize,
+    member: &Member,
+    now: Time,
+) -> bool {
+    let (Some(_), Some(left), Some(point), Some(pad)) = (
+        co.requirement.min_stint_s,
+        member.battery_s,
+        co.sectors.get(member.sector),
+        pads.get(j),
+    ) else {
+        return false;
+    };
+    let transit = |f: &crate::model::Follower| (point.pos - f.pos).norm() / f.speed_mps.max(0.1);
+    let mut transits: Vec<f64> = pads.iter().map(transit).collect();
+    transits.sort_by(f64::total_cmp);
+    let median = transits[transits.len() / 2];
+    let on_station_s = left - transit(pad) - RELIEF_RESERVE * pad.flight_time_s;
+    let mission_left_s = co.requirement.mission_time_s - now.secs();
+    on_station_s < mission_left_s && on_station_s <= RELIEF_LEAD_S + median
+}
+
 impl Drone {
+    /// Whether another member holds this member's sector in its leader's
+    /// roster, and whether the roster names this member.
+    fn sector_shared(&self) -> (bool, bool) {
+        let (Some(a), Some(r), Role::Follower(me)) = (
+            self.station,
+            self.watch.as_ref().and_then(|w| w.roster.as_ref()),
+            self.role,
+        ) else {
+            return (false, false);
+        };
+        let other = r
+            .members
+            .iter()
+            .any(|e| e.sector == a.sector as usize && e.follower != me);
+        (other, r.members.iter().any(|e| e.follower == me))
+    }
+
+    /// A roster came: the first that names this member says whether it
+    /// is a relief (another member already named for its sector).
+    pub(super) fn note_relief(&mut self) {
+        if self.is_relief.is_some() {
+            return;
+        }
+        let (other, true) = self.sector_shared() else {
+            return;
+        };
+        // Only a watch of stints relieves its members.
+        let watch = self.station.is_some_and(|a| {
+            self.coalitions
+                .get(a.leader as usize)
+                .is_some_and(|co| co.requirement.min_stint_s.is_some())
+        });
+        let other = other && watch;
+        self.is_relief = Some(other);
+        // A relief already on its way flies on in its relief transit band.
+        if let (true, true, Phase::Transit, Some(a)) =
+            (other, self.airborne, self.phase, self.station)
+        {
+            let (lat, lon) = self
+                .origin
+                .to_wgs84(crate::model::Vec2::new(a.x_m as f64, a.y_m as f64));
+            self.intents.push(crate::autopilot::Intent::GoTo {
+                lat,
+                lon,
+                alt_m: self.transit_alt_m(&a),
+                speed_mps: self.transit_speed.unwrap_or(self.flight.orbit_speed_mps),
+            });
+        }
+    }
+
+    /// True while this follower relieves another member that its
+    /// leader's roster still names for the sector: it orbits in the
+    /// relief band until the roster names it alone.
+    pub(super) fn relieving(&self) -> bool {
+        self.is_relief == Some(true) && self.sector_shared().0
+    }
+
+    /// A relief in the relief band whose roster now names it alone for its
+    /// sector takes the sector's band (the member it relieved has left).
+    pub(super) fn relief_descends(&mut self) {
+        if self.in_relief_band && self.phase == Phase::Orbiting && !self.relieving() {
+            self.in_relief_band = false;
+            self.intents.extend(self.station_intent());
+        }
+    }
+
     /// A member its leader replaced (dropped while it was silent, its
     /// sector given to another follower, [`super::succession::Watch::replaced`])
     /// leaves: it returns to launch in the return band below every orbit
@@ -165,6 +289,10 @@ pub struct Roster {
     /// Followers that are not members but report orbiting one of the
     /// coalition's sectors: follower -> (sector, when last heard).
     pub orbiting: BTreeMap<usize, (usize, Time)>,
+    /// Reliefs under way, by sector.
+    pub reliefs: BTreeMap<usize, Relief>,
+    /// Members relieved so far (their relief orbited before they left).
+    pub relieved: u32,
 }
 
 impl Roster {
@@ -292,7 +420,64 @@ impl Roster {
         back
     }
 
-    /// Members that failed by `now` leave; their sectors open.
+    /// Relieve `member` of its `sector` (its round comes next).
+    pub fn relieve(&mut self, member: usize, sector: usize) {
+        self.reliefs.insert(
+            sector,
+            Relief {
+                member,
+                recruit: None,
+                retry_at: None,
+            },
+        );
+    }
+
+    /// The relief round for `sector` at `now` recruited `follower` (or
+    /// nobody): a member of the sector beside the one it relieves.
+    pub fn relief_recruited(&mut self, sector: usize, follower: Option<usize>, now: Time) {
+        let Some(r) = self.reliefs.get_mut(&sector) else {
+            return;
+        };
+        match follower {
+            Some(j) => {
+                r.recruit = Some(j);
+                self.members.insert(
+                    j,
+                    Member {
+                        sector,
+                        last_seen: now,
+                        gone: false,
+                        battery_s: None,
+                    },
+                );
+            }
+            None => r.retry_at = Some(Time(now.0 + (ROUND_RETRY_S * 1e6) as u64)),
+        }
+    }
+
+    /// The sector's relief round is due at `now`: recruited for and not
+    /// waiting after a round that found nobody.
+    pub fn relief_round_due(&self, sector: usize, now: Time) -> bool {
+        self.reliefs
+            .get(&sector)
+            .is_some_and(|r| r.recruit.is_none() && r.retry_at.is_none_or(|t| t <= now))
+    }
+
+    /// Follower `j` reports orbiting `sector`: when it is the sector's
+    /// relief, the member it relieves is one no more (its roster, which no
+    /// longer names it, sends it home). Returns that member.
+    pub fn relief_orbits(&mut self, j: usize, sector: usize) -> Option<usize> {
+        let r = self.reliefs.get(&sector).filter(|r| r.recruit == Some(j))?;
+        let member = r.member;
+        self.reliefs.remove(&sector);
+        self.members.remove(&member);
+        self.relieved += 1;
+        Some(member)
+    }
+
+    /// Members that failed by `now` leave; a sector no member holds opens
+    /// (a relieved member's relief holds its sector; a relief lost on its
+    /// way is recruited for again).
     pub fn check(&mut self, now: Time) -> Vec<(usize, usize)> {
         let silent = (MEMBER_SILENT_S * 1e6) as u64;
         let failed: Vec<(usize, usize)> = self
@@ -303,10 +488,21 @@ impl Roster {
             .collect();
         for (j, s) in &failed {
             self.members.remove(j);
+            if let Some(r) = self.reliefs.get_mut(s) {
+                if r.member == *j {
+                    self.reliefs.remove(s);
+                } else if r.recruit == Some(*j) {
+                    r.recruit = None;
+                    r.retry_at = None;
+                }
+            }
+            self.replaced += 1;
+            if self.members.values().any(|m| m.sector == *s) {
+                continue;
+            }
             self.open.push(*s);
             self.retry_at.remove(s);
             self.unformed.remove(s);
-            self.replaced += 1;
         }
         failed
     }
@@ -384,6 +580,47 @@ mod tests {
         });
         assert_eq!(d.phase(), Phase::Failed);
         assert_eq!(d.poll_intent(), Some(Intent::Return { alt_m: 25.0 }));
+    }
+
+    #[test]
+    fn a_relief_joins_beside_its_member_and_takes_the_sector_once_it_orbits() {
+        let mut r = Roster::formed(&[(0, 7), (1, 8)], Time(0));
+        r.relieve(7, 0);
+        assert!(r.relief_round_due(0, Time(S)));
+        // Nobody the first time: the next round waits.
+        r.relief_recruited(0, None, Time(S));
+        assert!(!r.relief_round_due(0, Time(2 * S)));
+        assert!(r.relief_round_due(0, Time(22 * S)));
+        r.relief_recruited(0, Some(9), Time(22 * S));
+        assert_eq!(r.members[&9].sector, 0, "a member of the sector beside 7");
+        assert_eq!(r.members[&7].sector, 0);
+        assert!(r.open.is_empty());
+        // Another follower orbiting the sector is not its relief.
+        assert_eq!(r.relief_orbits(3, 0), None);
+        assert_eq!(r.relief_orbits(9, 0), Some(7));
+        assert!(!r.members.contains_key(&7) && r.reliefs.is_empty());
+        assert_eq!(r.relieved, 1);
+    }
+
+    #[test]
+    fn a_relieved_member_lost_leaves_its_relief_holding_and_a_lost_relief_is_recruited_again() {
+        let mut r = Roster::formed(&[(0, 7), (1, 8)], Time(0));
+        r.relieve(7, 0);
+        r.relief_recruited(0, Some(9), Time(S));
+        r.members.get_mut(&7).unwrap().gone = true;
+        assert_eq!(r.check(Time(2 * S)), [(7, 0)]);
+        assert!(r.open.is_empty(), "9 holds sector 0");
+        assert!(r.reliefs.is_empty());
+        // Member 8's relief is lost on its way: sector 1 is not opened, a
+        // new relief round is due.
+        r.relieve(8, 1);
+        r.relief_recruited(1, Some(10), Time(3 * S));
+        r.members.get_mut(&10).unwrap().gone = true;
+        r.members.get_mut(&8).unwrap().last_seen = Time(4 * S);
+        r.members.get_mut(&9).unwrap().last_seen = Time(4 * S);
+        assert_eq!(r.check(Time(5 * S)), [(10, 1)]);
+        assert!(r.open.is_empty());
+        assert!(r.relief_round_due(1, Time(5 * S)));
     }
 
     #[test]

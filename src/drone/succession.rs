@@ -245,7 +245,9 @@ impl Drone {
         if let Some(w) = &mut self.watch {
             w.roster(r, now);
         }
+        self.note_relief();
         self.leave_if_replaced(now);
+        self.relief_descends();
     }
 
     /// Another drone leads this drone's coalition under a newer roster.

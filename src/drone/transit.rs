@@ -59,19 +59,22 @@ pub(super) fn to_segment(p: Vec2, a: Vec2, b: Vec2) -> (f64, f64) {
 }
 
 /// The closest approach, metres, of `track` flown at `alt_m` to the orbits
-/// (radius `orbit_radius_m`) of every other place of `coalitions`.
+/// (radius `orbit_radius_m`) of every other place of `coalitions` (and of
+/// its own place when `own_counts`: a relief's, where the member it
+/// relieves still orbits).
 fn clearance_m(
     flight: &Flight,
     coalitions: &[Coalition],
     orbit_radius_m: f64,
     track: &Track,
     alt_m: f64,
+    own_counts: bool,
 ) -> f64 {
     let mut closest = f64::INFINITY;
     for co in coalitions {
         let sectors = co.sectors.len();
         for sp in &co.sectors {
-            if (co.id, sp.sector) == (track.coalition, track.sector) {
+            if !own_counts && (co.id, sp.sector) == (track.coalition, track.sector) {
                 continue;
             }
             let across = (to_segment(sp.pos, track.from, track.to).0 - orbit_radius_m).max(0.0);
@@ -93,6 +96,35 @@ pub fn transit_alt_m(
         .get(track.coalition)
         .map_or(1, |co| co.sectors.len());
     let own = layers::follower_alt_m(flight, track.coalition, track.sector, sectors);
+    band_near(flight, coalitions, orbit_radius_m, track, own, false)
+}
+
+/// A relief's transit band ([`super::replace::Relief`]): as a transit's,
+/// from the relief band ([`layers::relief_alt_m`]) instead of the sector's,
+/// and with the orbit of its own sector counted (the member it relieves
+/// flies it).
+pub fn relief_transit_alt_m(
+    flight: &Flight,
+    coalitions: &[Coalition],
+    orbit_radius_m: f64,
+    track: &Track,
+) -> f64 {
+    let sectors = coalitions
+        .get(track.coalition)
+        .map_or(1, |co| co.sectors.len());
+    let own = layers::relief_alt_m(flight, track.coalition, track.sector, sectors);
+    band_near(flight, coalitions, orbit_radius_m, track, own, true)
+}
+
+/// The band nearest `own` whose clearance is wanted (see the module).
+fn band_near(
+    flight: &Flight,
+    coalitions: &[Coalition],
+    orbit_radius_m: f64,
+    track: &Track,
+    own: f64,
+    own_counts: bool,
+) -> f64 {
     let wanted = flight.separation_m + TRANSIT_MARGIN_M;
     let band_alt = |b: usize| flight.follower_alt_m + b as f64 * flight.separation_m;
     let mut bands: Vec<(f64, f64)> = (0..layers::bands(flight))
@@ -100,7 +132,7 @@ pub fn transit_alt_m(
             let alt = band_alt(b);
             (
                 alt,
-                clearance_m(flight, coalitions, orbit_radius_m, track, alt),
+                clearance_m(flight, coalitions, orbit_radius_m, track, alt, own_counts),
             )
         })
         .collect();
@@ -204,7 +236,7 @@ mod tests {
         };
         // No band clears them all, none better than another: its own.
         assert_eq!(transit_alt_m(&f, &cos, 30.0, &track), 40.0);
-        assert_eq!(clearance_m(&f, &cos, 30.0, &track, 70.0), 0.0);
+        assert_eq!(clearance_m(&f, &cos, 30.0, &track, 70.0, false), 0.0);
         // Only coalition 0's sector 0 on the track, 20 m to its side.
         let track = Track {
             coalition: 1,
@@ -222,6 +254,29 @@ mod tests {
         // With a 45 m orbit the track passes 5 m from it: 55 m is one
         // separation above (15.8 m, short of 20 m), 70 m two (30.4 m).
         assert_eq!(transit_alt_m(&f, &one, 45.0, &track), 70.0);
-        assert!(clearance_m(&f, &one, 45.0, &track, 70.0) >= 20.0);
+        assert!(clearance_m(&f, &one, 45.0, &track, 70.0, false) >= 20.0);
+    }
+
+    #[test]
+    fn a_relief_flies_clear_of_the_orbit_of_its_own_sector() {
+        let f = flight();
+        let mut cos = coalitions(1);
+        cos[0].sectors.truncate(1);
+        // To coalition 0's sector 0 (band 0, 40 m), straight into its orbit.
+        let track = Track {
+            coalition: 0,
+            sector: 0,
+            from: Vec2::new(-2000.0, 0.0),
+            to: Vec2::new(0.0, 0.0),
+        };
+        // A member's transit ignores its own orbit: nobody flies it yet.
+        assert_eq!(transit_alt_m(&f, &cos, 30.0, &track), 40.0);
+        // A relief's counts it (the member flies it) and starts from the
+        // relief band, two above: 70 m, 30 m over the member's circle.
+        assert_eq!(layers::relief_alt_m(&f, 0, 0, 1), 70.0);
+        assert_eq!(relief_transit_alt_m(&f, &cos, 30.0, &track), 70.0);
+        assert_eq!(clearance_m(&f, &cos, 30.0, &track, 40.0, true), 0.0);
+        // The top band's relief waits two below.
+        assert_eq!(layers::relief_alt_m(&f, 0, 4, 5), 70.0);
     }
 }

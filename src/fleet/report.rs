@@ -48,6 +48,27 @@ pub struct Tracker {
     seen: BTreeMap<u8, f64>,
     now: f64,
     timeline: Timeline,
+    /// The orbiting followers (system ids) of each place at the last tick.
+    holders: BTreeMap<(usize, usize), Vec<u8>>,
+    /// Every handover: a place's follower left it while another orbited it.
+    pub handovers: Vec<Handover>,
+}
+
+/// A place handed from one follower to another with no gap: the one that
+/// left stopped orbiting while the other orbited it (a relief, or a
+/// replacement that arrived before the member it replaced left).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Handover {
+    /// The coalition.
+    pub coalition: usize,
+    /// Its sector.
+    pub sector: usize,
+    /// System id of the follower that left.
+    pub from: u8,
+    /// System id of the follower that held on.
+    pub to: u8,
+    /// Simulated seconds when the first stopped orbiting.
+    pub at_s: f64,
 }
 
 /// A follower that took the lead of a coalition whose leader failed.
@@ -139,6 +160,7 @@ impl Tracker {
         };
         let held: Vec<(usize, usize)> = flown.iter().map(|a| (a.coalition, a.sector)).collect();
         self.timeline.update(self.now, &held);
+        self.note_handovers();
         if self.coverage.last().is_none_or(|(_, f)| *f != c) {
             self.coverage.push((self.now, c));
         }
@@ -158,6 +180,41 @@ impl Tracker {
         } else {
             self.led_since = None;
         }
+    }
+
+    /// The places' orbiting followers now against the last tick's: a
+    /// follower that stopped orbiting a place another still orbits handed
+    /// it over.
+    fn note_handovers(&mut self) {
+        let mut now: BTreeMap<(usize, usize), Vec<u8>> = BTreeMap::new();
+        for (&id, s) in &self.last {
+            let fresh = self
+                .seen
+                .get(&id)
+                .is_some_and(|t| self.now - t <= STATUS_STALE_S);
+            if let (true, Phase::Orbiting, Role::Follower(_), Some(c), Some(k)) =
+                (fresh, s.phase, s.role, s.coalition, s.sector)
+            {
+                now.entry((c, k)).or_default().push(id);
+            }
+        }
+        for (&(coalition, sector), before) in &self.holders {
+            let Some(after) = now.get(&(coalition, sector)) else {
+                continue;
+            };
+            for &from in before.iter().filter(|f| !after.contains(f)) {
+                if let Some(&to) = after.iter().find(|t| before.contains(t)) {
+                    self.handovers.push(Handover {
+                        coalition,
+                        sector,
+                        from,
+                        to,
+                        at_s: self.now,
+                    });
+                }
+            }
+        }
+        self.holders = now;
     }
 
     /// Coverage over time and place by place, to the last instant the
@@ -403,6 +460,8 @@ pub struct RunReport {
     pub restorations: Vec<(f64, Option<f64>)>,
     /// Leaders that failed and the members that succeeded them.
     pub successions: Vec<Succession>,
+    /// Places handed from one follower to another with no gap (reliefs).
+    pub handovers: Vec<Handover>,
     /// Companions that ran as processes of their own (`--processes`), 0
     /// when they were tasks of the runner.
     pub companion_processes: usize,
@@ -463,11 +522,12 @@ impl RunReport {
                     format!(" (coalition {} sector {})", g.coalition, g.sector)
                 });
             s += &format!(
-                "watch: time-weighted coverage {:.4} from {from:.1} s to {:.1} s (simulated), {} gaps, the longest {:.1} s{longest}\n",
+                "watch: time-weighted coverage {:.4} from {from:.1} s to {:.1} s (simulated), {} gaps, the longest {:.1} s{longest}; {} handovers without a gap\n",
                 self.coverage.time_weighted,
                 self.coverage.to_s,
                 self.coverage.gaps.len(),
-                self.coverage.longest_gap_s
+                self.coverage.longest_gap_s,
+                self.handovers.len()
             );
         }
         s += &format!(

@@ -244,6 +244,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
         .iter()
         .map(|f| f.at_s)
         .fold(0.0, f64::max);
+    let watch_end = mission.watch_end_s();
     let mut tick = tokio::time::interval(std::time::Duration::from_millis(200));
     // Ctrl-C or SIGTERM ends the run as the wall-time limit does:
     // companions stopped, report written with what was flown so far.
@@ -306,7 +307,8 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
                 let held = |since: Option<f64>| since.is_some_and(|t| now >= t + HOLD_AFTER_COVERAGE_S);
                 let done = held(tracker.full_since)
                     && tracker.leaders_lapped()
-                    && now >= last_fault + HOLD_AFTER_COVERAGE_S;
+                    && now >= last_fault + HOLD_AFTER_COVERAGE_S
+                    && watch_end.is_none_or(|end| now >= end);
                 if done || wall.elapsed().as_secs_f64() > opts.wall_limit_s {
                     break;
                 }
@@ -362,6 +364,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
         formation_s: tracker.formed_at,
         wall_s: wall.elapsed().as_secs_f64(),
         coverage: tracker.coverage_report(),
+        handovers: tracker.handovers.clone(),
         members,
         places: tracker.places(),
         flown_assignment_m: assignment.total_distance(&reported),

@@ -67,7 +67,10 @@ fn render<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &CoverageReport)
     let mut bars = Vec::new();
     for (i, p) in c.places.iter().enumerate() {
         let (y0, y1) = row(i);
-        bars.push(Rectangle::new([(0.0, y0), (from, y1)], RGBColor(210, 210, 210).filled()));
+        bars.push(Rectangle::new(
+            [(0.0, y0), (from, y1)],
+            RGBColor(210, 210, 210).filled(),
+        ));
         bars.push(Rectangle::new([(from, y0), (c.to_s, y1)], HELD.filled()));
         for g in c
             .gaps

@@ -128,6 +128,7 @@ pub fn simulate(
         formation_s: t.formed_at,
         wall_s: wall.elapsed().as_secs_f64(),
         coverage: t.coverage_report(),
+        handovers: t.handovers.clone(),
         members,
         places: t.places(),
         flown_assignment_m: assignment.total_distance(&reported),
@@ -175,7 +176,9 @@ pub fn simulate(
     } else {
         0.0
     };
-    if faults.is_empty() {
+    // A watch of stints outlasts batteries: it is judged by its
+    // time-weighted coverage and by its spares, not by its last instant.
+    if faults.is_empty() && mission.watch_end_s().is_none() {
         // The optimum fills what the fleet can fill (all places when
         // enough followers are eligible).
         let can = centralized.filled();

@@ -116,6 +116,8 @@ pub struct World {
     rng: ChaCha8Rng,
     next_tick: f64,
     pub(super) last_fault_s: f64,
+    /// A watch flies to its end ([`Mission::watch_end_s`]).
+    watch_end_s: Option<f64>,
     /// Followers no fault has disabled.
     live: Vec<usize>,
     /// The places they can fill (all of them in a fleet with enough
@@ -249,6 +251,7 @@ impl World {
             rng: ChaCha8Rng::seed_from_u64(mix(world_seed, 1)),
             next_tick: 0.0,
             last_fault_s,
+            watch_end_s: mission.watch_end_s(),
         })
     }
 
@@ -358,7 +361,8 @@ impl World {
             }
             let done = (held(self.tracker.full_since) || held(self.enough_since))
                 && self.tracker.leaders_lapped()
-                && now >= self.last_fault_s + crate::fleet::run::HOLD_AFTER_COVERAGE_S;
+                && now >= self.last_fault_s + crate::fleet::run::HOLD_AFTER_COVERAGE_S
+                && self.watch_end_s.is_none_or(|end| now >= end);
             if done || now >= limit_s {
                 return false;
             }

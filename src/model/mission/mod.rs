@@ -463,6 +463,13 @@ impl Mission {
         Ok(mission)
     }
 
+    /// The end of a watch of stints (`fleet.min_stint_s` set): the
+    /// mission's time, which it flies to even after full coverage; none:
+    /// the paper's mission, over once full coverage held.
+    pub fn watch_end_s(&self) -> Option<f64> {
+        self.fleet.min_stint_s.map(|_| self.mission.mission_time_s)
+    }
+
     /// Names of the follower properties, in identity-vector order.
     pub fn property_names(&self) -> Vec<String> {
         self.followers

@@ -1,0 +1,51 @@
+//! Relief rotation (src/drone/replace.rs, `Relief`): in a watch longer
+//! than the followers' batteries (`fleet.min_stint_s`), a leader recruits
+//! a relief for a member whose time on station runs out, the relief waits
+//! in the relief band over the sector, and the member leaves only once
+//! the relief orbits: the place is handed over with no gap.
+
+use std::path::Path;
+
+use firewatch::model::Mission;
+use firewatch::sim::{default_limit_s, simulate};
+use serde_json::Value;
+
+/// The Fig. 3 mission as a 25 min watch of 5 min stints, its followers on
+/// 700 to 1,000 s batteries: every member needs relieving.
+fn watch() -> Mission {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("mission_configs/paper_fig3.toml"),
+    )
+    .unwrap()
+    .replace("mission_time_s = 900", "mission_time_s = 1500")
+    .replace("flight_time_s = [900, 1800]", "flight_time_s = [700, 1000]")
+    .replace("[fleet]\n", "[fleet]\nmin_stint_s = 300\n");
+    Mission::parse(&text, Path::new("watch.toml")).unwrap()
+}
+
+fn f(v: &Value, k: &str) -> f64 {
+    v[k].as_f64().unwrap_or_else(|| panic!("{k} in {v}"))
+}
+
+#[test]
+fn a_member_running_low_is_relieved_before_it_leaves_and_its_sector_has_no_gap() {
+    let m = watch();
+    let o = simulate(&m, 0, &[], default_limit_s(&m)).unwrap();
+    assert!(o.record.violations.is_empty(), "{:?}", o.record.violations);
+    let r = serde_json::to_value(&o.report).unwrap();
+    println!("{}", o.report.summary());
+    let handovers = r["handovers"].as_array().unwrap();
+    assert!(handovers.len() >= 4, "{handovers:?}");
+    let gaps = r["coverage"]["gaps"].as_array().unwrap();
+    for h in handovers {
+        let (c, s, at) = (&h["coalition"], &h["sector"], f(h, "at_s"));
+        assert_ne!(h["from"], h["to"]);
+        let across = gaps.iter().find(|g| {
+            &g["coalition"] == c && &g["sector"] == s && f(g, "from_s") <= at && at <= f(g, "to_s")
+        });
+        assert!(across.is_none(), "handover {h} inside gap {across:?}");
+    }
+    // Kept apart while two followers flew over one sector point.
+    let closest = f(&r["separation"]["closest"], "distance_m");
+    assert!(closest >= m.fleet.separation_m, "{closest} m");
+}
