@@ -11,15 +11,16 @@ use firewatch::sim::{default_limit_s, simulate};
 use serde_json::Value;
 
 /// The Fig. 3 mission as a 25 min watch of 5 min stints, its followers on
-/// 700 to 1,000 s batteries: every member needs relieving.
-fn watch() -> Mission {
+/// 700 to 1,000 s batteries: every member needs relieving; `fleet` lines
+/// added to its `[fleet]`.
+fn watch(fleet: &str) -> Mission {
     let text = std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("mission_configs/paper_fig3.toml"),
     )
     .unwrap()
     .replace("mission_time_s = 900", "mission_time_s = 1500")
     .replace("flight_time_s = [900, 1800]", "flight_time_s = [700, 1000]")
-    .replace("[fleet]\n", "[fleet]\nmin_stint_s = 300\n");
+    .replace("[fleet]\n", &format!("[fleet]\nmin_stint_s = 300\n{fleet}"));
     Mission::parse(&text, Path::new("watch.toml")).unwrap()
 }
 
@@ -29,7 +30,7 @@ fn f(v: &Value, k: &str) -> f64 {
 
 #[test]
 fn a_member_running_low_is_relieved_before_it_leaves_and_its_sector_has_no_gap() {
-    let m = watch();
+    let m = watch("");
     let o = simulate(&m, 0, &[], default_limit_s(&m)).unwrap();
     assert!(o.record.violations.is_empty(), "{:?}", o.record.violations);
     let r = serde_json::to_value(&o.report).unwrap();
@@ -48,4 +49,26 @@ fn a_member_running_low_is_relieved_before_it_leaves_and_its_sector_has_no_gap()
     // Kept apart while two followers flew over one sector point.
     let closest = f(&r["separation"]["closest"], "distance_m");
     assert!(closest >= m.fleet.separation_m, "{closest} m");
+}
+
+#[test]
+fn a_relieved_follower_gets_a_new_battery_and_holds_a_sector_again() {
+    // A ground crew swaps a landed follower's battery after 5 minutes.
+    let m = watch("turnaround_s = 300\n");
+    let o = simulate(&m, 0, &[], default_limit_s(&m)).unwrap();
+    assert!(o.record.violations.is_empty(), "{:?}", o.record.violations);
+    let r = serde_json::to_value(&o.report).unwrap();
+    println!("{}", o.report.summary());
+    let handovers = r["handovers"].as_array().unwrap();
+    // A follower that handed its place over holds one again later: it
+    // hands that one over too, or takes one over.
+    let again: Vec<&Value> = handovers
+        .iter()
+        .filter(|a| {
+            handovers.iter().any(|b| {
+                (b["to"] == a["from"] || b["from"] == a["from"]) && f(b, "at_s") > f(a, "at_s")
+            })
+        })
+        .collect();
+    assert!(!again.is_empty(), "{handovers:?}");
 }

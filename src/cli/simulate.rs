@@ -1,6 +1,8 @@
 //! `firewatch simulate`: one deterministic simulated mission per seed, on
 //! worker threads; `campaign.json`, a summary, and for every failing seed
-//! the command that replays it alone.
+//! the command that replays it alone; for a single seed also its report
+//! (`report.json`, the summary, the coverage timeline) as `firewatch run`
+//! writes it.
 
 use std::io::IsTerminal;
 use std::ops::Range;
@@ -179,6 +181,21 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
         );
     }
     println!("wrote {}", path.display());
+    if total == 1 {
+        // One seed: its whole report too, as `firewatch run` writes it
+        // (the mission is deterministic: the same run again).
+        let seed = seeds.start;
+        let o = crate::sim::simulate(&mission, seed, &plan.faults(&mission, seed), limit_s)
+            .map_err(|e| CliError::Usage(e.to_string()))?;
+        print!("{}", o.report.summary());
+        let report = a.out.join("report.json");
+        let json = serde_json::to_string_pretty(&o.report).context("report to JSON")?;
+        std::fs::write(&report, json)
+            .with_context(|| format!("cannot write {}", report.display()))?;
+        crate::report::coverage::draw_timeline(&o.report.coverage, &a.out.join("coverage"))
+            .context("cannot draw the coverage timeline")?;
+        println!("wrote {}, coverage.png, coverage.svg", report.display());
+    }
     if c.violations.is_empty() {
         Ok(())
     } else {

@@ -13,6 +13,7 @@ pub mod fence;
 pub mod launch;
 pub mod layers;
 pub mod orphan;
+pub mod rejoin;
 pub mod replace;
 pub mod status;
 pub mod succession;
@@ -352,6 +353,9 @@ impl Drone {
     /// (replacement rounds bid with it; once committed, a leader that asks
     /// gets the identity the others solved with). True when it changed.
     pub fn refresh_identity(&mut self, vehicle: &VehicleState, now: Time) -> bool {
+        if self.rejoin_if_recharged(vehicle, now) {
+            return true;
+        }
         let (Machinery::Follower(m), Some(full), None) =
             (&mut self.machine, self.endurance_s, self.station)
         else {
@@ -479,6 +483,10 @@ impl Drone {
                             battery_s: None,
                         },
                     );
+                    // The sector is held: not open again (a relief round
+                    // whose member was lost meanwhile opened it).
+                    roster.open.retain(|&s| s != r.sector);
+                    roster.retry_at.remove(&r.sector);
                     changed = true;
                 } else {
                     roster.nobody_for(r.sector, now);

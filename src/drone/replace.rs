@@ -43,6 +43,12 @@ pub const RELIEF_LEAD_S: f64 = 120.0;
 /// comes before the autopilot takes the vehicle home on its own.
 pub const RELIEF_RESERVE: f64 = 0.25;
 
+/// Seconds before a relief round that found nobody is tried again: a
+/// member still holds the sector, and every round asks every follower in
+/// range (a round each [`ROUND_RETRY_S`] for each member about to run low
+/// kept a 64 kbit/s channel busy).
+pub const RELIEF_RETRY_S: f64 = 60.0;
+
 /// A member's relief under way: the member holds its sector until its
 /// recruit orbits it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -365,7 +371,9 @@ impl Roster {
                 return;
             }
         }
-        self.open.push(sector);
+        if !self.open.contains(&sector) {
+            self.open.push(sector);
+        }
         self.retry_at
             .insert(sector, Time(now.0 + (ROUND_RETRY_S * 1e6) as u64));
     }
@@ -451,7 +459,7 @@ impl Roster {
                     },
                 );
             }
-            None => r.retry_at = Some(Time(now.0 + (ROUND_RETRY_S * 1e6) as u64)),
+            None => r.retry_at = Some(Time(now.0 + (RELIEF_RETRY_S * 1e6) as u64)),
         }
     }
 
@@ -500,7 +508,9 @@ impl Roster {
             if self.members.values().any(|m| m.sector == *s) {
                 continue;
             }
-            self.open.push(*s);
+            if !self.open.contains(s) {
+                self.open.push(*s);
+            }
             self.retry_at.remove(s);
             self.unformed.remove(s);
         }
@@ -589,9 +599,9 @@ mod tests {
         assert!(r.relief_round_due(0, Time(S)));
         // Nobody the first time: the next round waits.
         r.relief_recruited(0, None, Time(S));
-        assert!(!r.relief_round_due(0, Time(2 * S)));
-        assert!(r.relief_round_due(0, Time(22 * S)));
-        r.relief_recruited(0, Some(9), Time(22 * S));
+        assert!(!r.relief_round_due(0, Time(22 * S)));
+        assert!(r.relief_round_due(0, Time(62 * S)));
+        r.relief_recruited(0, Some(9), Time(62 * S));
         assert_eq!(r.members[&9].sector, 0, "a member of the sector beside 7");
         assert_eq!(r.members[&7].sector, 0);
         assert!(r.open.is_empty());
