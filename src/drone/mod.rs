@@ -781,24 +781,17 @@ impl Drone {
             Role::Follower(_) => {
                 let a = self.station?;
                 let (lat, lon) = self.origin.to_wgs84(Vec2::new(a.x_m as f64, a.y_m as f64));
-                if self.in_relief_band {
-                    return Some(Intent::Orbit {
-                        lat,
-                        lon,
-                        alt_m: self.relief_alt_m(&a),
-                        radius_m: if a.orbit_radius_m > 0.0 {
-                            a.orbit_radius_m as f64
-                        } else {
-                            self.orbit_radius_m
-                        },
-                        speed_mps: self.flight.orbit_speed_mps,
-                        clockwise: true,
-                    });
-                }
+                // A relief waits in the relief band while the member it
+                // relieves still holds the sector (`replace::Relief`).
+                let alt_m = if self.in_relief_band {
+                    self.relief_alt_m(&a)
+                } else {
+                    self.station_alt_m(&a)
+                };
                 Some(Intent::Orbit {
                     lat,
                     lon,
-                    alt_m: self.station_alt_m(&a),
+                    alt_m,
                     radius_m: if a.orbit_radius_m > 0.0 {
                         a.orbit_radius_m as f64
                     } else {
