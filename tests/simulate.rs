@@ -378,3 +378,37 @@ fn bad_seeds_and_faults_exit_2_naming_the_option() {
         assert!(err.contains(says), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn report_writes_a_single_seeds_report_and_refuses_several_seeds() {
+    let m = path("tests/missions/gcs_small.toml");
+    let out = scratch("report");
+    let run = |seeds: &str| {
+        Command::new(env!("CARGO_BIN_EXE_firewatch"))
+            .args([
+                "simulate",
+                m.to_str().unwrap(),
+                "--seeds",
+                seeds,
+                "--report",
+                "--out",
+            ])
+            .arg(&out)
+            .output()
+            .unwrap()
+    };
+    let o = run("0..2");
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--report needs a single seed"), "{err}");
+    assert!(!out.join("campaign.json").exists(), "refused before flying");
+    let o = run("0..1");
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{text}");
+    assert!(text.contains("watch: time-weighted coverage"), "{text}");
+    let r: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let tw = f(&r["coverage"], "time_weighted");
+    assert!((0.0..=1.0).contains(&tw), "{tw}");
+    assert!(out.join("coverage.svg").exists() && out.join("coverage.png").exists());
+}

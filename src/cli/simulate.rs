@@ -1,8 +1,8 @@
 //! `firewatch simulate`: one deterministic simulated mission per seed, on
 //! worker threads; `campaign.json`, a summary, and for every failing seed
-//! the command that replays it alone; for a single seed also its report
-//! (`report.json`, the summary, the coverage timeline) as `firewatch run`
-//! writes it.
+//! the command that replays it alone; with `--report`, a single seed's
+//! report (`report.json`, the summary, the coverage timeline) as
+//! `firewatch run` writes it.
 
 use std::io::IsTerminal;
 use std::ops::Range;
@@ -40,6 +40,10 @@ pub struct SimulateArgs {
     /// Output directory.
     #[arg(long, default_value = "out/simulate")]
     out: PathBuf,
+    /// With a single seed: fly it again for its whole report (the summary,
+    /// `report.json`, the coverage timeline), as `firewatch run` writes it.
+    #[arg(long)]
+    report: bool,
 }
 
 fn seeds(s: &str) -> Result<Range<u64>, CliError> {
@@ -62,6 +66,12 @@ fn seeds(s: &str) -> Result<Range<u64>, CliError> {
 pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
     let mission = Mission::load(&a.mission)?;
     let seeds = seeds(&a.seeds)?;
+    if a.report && seeds.end - seeds.start != 1 {
+        return Err(CliError::Usage(format!(
+            "--report needs a single seed (--seeds S..S+1), got {} seeds",
+            seeds.end - seeds.start
+        )));
+    }
     let text = a.faults.clone().unwrap_or_else(|| "none".into());
     let plan = match &a.faults {
         None => FaultPlan::None,
@@ -181,9 +191,9 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
         );
     }
     println!("wrote {}", path.display());
-    if total == 1 {
-        // One seed: its whole report too, as `firewatch run` writes it
-        // (the mission is deterministic: the same run again).
+    if a.report {
+        // Its whole report, as `firewatch run` writes it (the mission is
+        // deterministic: the same run again).
         let seed = seeds.start;
         let o = crate::sim::simulate(&mission, seed, &plan.faults(&mission, seed), limit_s)
             .map_err(|e| CliError::Usage(e.to_string()))?;
