@@ -39,8 +39,9 @@
 //! - [`autopilot`]: the companion's autopilot adapter: intents to MAVLink for
 //!   ArduCopter, ArduPlane and PX4, telemetry to a vehicle state, pure.
 //! - [`drone`]: a drone's onboard logic, pure: its negotiation machine, the
-//!   intents that follow from it, member replacement, leader succession,
-//!   the takeover of a coalition nobody leads, its altitude band (and the
+//!   intents that follow from it, member replacement and relief, leader
+//!   succession, the rejoin of a follower on a new battery, the takeover
+//!   of a coalition nobody leads, its altitude band (and the
 //!   return band below the orbits), the band of its transit, the launch
 //!   hold that keeps a climb out of other drones' way, and the fence it
 //!   gives its autopilot.

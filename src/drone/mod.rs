@@ -5,9 +5,11 @@
 //! speed; leaders take off and loiter over their coalition centre. The
 //! companion's driver feeds it swarm messages, vehicle events and time, and
 //! sends what it emits: swarm transmits and intents for the autopilot
-//! adapter ([`crate::autopilot`]). Leaders replace failed members
-//! ([`replace`]); members succeed a failed leader ([`succession`]); a spare
-//! takes over a coalition nobody leads ([`orphan`]).
+//! adapter ([`crate::autopilot`]). Leaders replace failed members and
+//! relieve those that run low in a watch of stints ([`replace`]); members
+//! succeed a failed leader ([`succession`]); a spare takes over a
+//! coalition nobody leads ([`orphan`]); a follower on a new battery
+//! rejoins as a spare ([`rejoin`]).
 
 pub mod fence;
 pub mod launch;
