@@ -70,5 +70,12 @@ fn a_relieved_follower_gets_a_new_battery_and_holds_a_sector_again() {
             })
         })
         .collect();
+    for a in &again {
+        println!(
+            "system {} handed its place over at {:.0} s and held one again later",
+            a["from"],
+            f(a, "at_s")
+        );
+    }
     assert!(!again.is_empty(), "{handovers:?}");
 }

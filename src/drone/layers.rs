@@ -109,7 +109,16 @@ pub fn top_leader_alt_m(flight: &Flight, coalitions: usize) -> f64 {
 /// Altitude above home, metres, of the follower of `sector` of `coalition`
 /// in a mission of `sectors` sectors per coalition.
 pub fn follower_alt_m(flight: &Flight, coalition: usize, sector: usize, sectors: usize) -> f64 {
-    let band = (coalition * sectors.max(1) + sector) % bands(flight);
+    follower_band_alt_m(flight, follower_band(flight, coalition, sector, sectors))
+}
+
+/// The follower band of `sector` of `coalition`, 0 the lowest.
+fn follower_band(flight: &Flight, coalition: usize, sector: usize, sectors: usize) -> usize {
+    (coalition * sectors.max(1) + sector) % bands(flight)
+}
+
+/// Altitude above home of follower band `band`, metres.
+fn follower_band_alt_m(flight: &Flight, band: usize) -> f64 {
     flight.follower_alt_m + band as f64 * flight.separation_m
 }
 
@@ -120,7 +129,7 @@ pub fn follower_alt_m(flight: &Flight, coalition: usize, sector: usize, sectors:
 /// separations apart in height until the member leaves.
 pub fn relief_alt_m(flight: &Flight, coalition: usize, sector: usize, sectors: usize) -> f64 {
     let b = bands(flight);
-    let band = (coalition * sectors.max(1) + sector) % b;
+    let band = follower_band(flight, coalition, sector, sectors);
     let away = if band + 2 < b {
         band + 2
     } else if band >= 2 {
@@ -130,7 +139,7 @@ pub fn relief_alt_m(flight: &Flight, coalition: usize, sector: usize, sectors: u
     } else {
         band.saturating_sub(1)
     };
-    flight.follower_alt_m + away as f64 * flight.separation_m
+    follower_band_alt_m(flight, away)
 }
 
 /// The lowest return band, metres above home: below it a follower returns

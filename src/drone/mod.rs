@@ -127,6 +127,39 @@ impl Flight {
     }
 }
 
+#[cfg(test)]
+impl Drone {
+    /// Follower 3 of tests/missions/gcs_small.toml holding sector 1 of
+    /// coalition 0 (its point 100 m east, 50 m north, a 30 m orbit) in
+    /// `phase`, for the unit tests.
+    pub(crate) fn follower_at_station(phase: Phase, airborne: bool) -> Drone {
+        let text = include_str!("../../tests/missions/gcs_small.toml");
+        let mission = crate::model::Mission::parse(text, std::path::Path::new("gcs_small.toml"))
+            .expect("tests/missions/gcs_small.toml");
+        let instance = Instance::generate(&mission, mission.mission.seed);
+        let timing = Timing::from_section(&mission.protocol);
+        let mut d = Drone::new(
+            Role::Follower(3),
+            &instance,
+            timing,
+            Flight::defaults(),
+            Time(0),
+        );
+        d.station = Some(Assign {
+            leader: 0,
+            follower: 3,
+            seq: 1,
+            sector: 1,
+            x_m: 100.0,
+            y_m: 50.0,
+            orbit_radius_m: 30.0,
+        });
+        d.airborne = airborne;
+        d.phase = phase;
+        d
+    }
+}
+
 enum Machinery {
     Leader(Box<GlobalLeader>),
     Follower(Box<AuctionFollower>),
@@ -732,14 +765,14 @@ impl Drone {
     /// A relief's band over its station ([`layers::relief_alt_m`]).
     fn relief_alt_m(&self, a: &Assign) -> f64 {
         let c = a.leader as usize;
-        let sectors = self.coalitions.get(c).map_or(1, |co| co.sectors.len());
+        let sectors = transit::sectors(&self.coalitions, c);
         layers::relief_alt_m(&self.flight, c, a.sector as usize, sectors)
     }
 
     /// A follower's band for its station ([`layers`]).
     fn station_alt_m(&self, a: &Assign) -> f64 {
         let c = a.leader as usize;
-        let sectors = self.coalitions.get(c).map_or(1, |co| co.sectors.len());
+        let sectors = transit::sectors(&self.coalitions, c);
         layers::follower_alt_m(&self.flight, c, a.sector as usize, sectors)
     }
 

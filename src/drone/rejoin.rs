@@ -35,16 +35,13 @@ impl Drone {
         ) else {
             return false;
         };
-        let mut me = m.me().clone();
-        me.pos = self.origin.to_local(lat, lon);
-        me.flight_time_s = left;
         tracing::info!(
             follower = ?self.role,
             flight_time_s = left,
             t = now.secs(),
             "recharged on the ground; rejoining as a spare"
         );
-        let mut fresh = AuctionFollower::announcing(me, self.timing);
+        let mut fresh = AuctionFollower::announcing(m.me().clone(), self.timing);
         fresh.update_identity(self.origin.to_local(lat, lon), left);
         self.machine = Machinery::Follower(Box::new(fresh));
         self.phase = Phase::Negotiating;
@@ -62,41 +59,15 @@ impl Drone {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{Flight, Role};
     use super::*;
     use crate::autopilot::telemetry::Home;
-    use crate::coalition::instance::Instance;
-    use crate::coalition::protocol::messages::Assign;
-    use crate::coalition::protocol::Timing;
-    use crate::model::Mission;
     use mavlink::dialects::ardupilotmega::MavLandedState;
 
     const S: u64 = 1_000_000;
 
     /// Follower 3, landed after holding sector 1 of coalition 0.
     fn landed() -> Drone {
-        let text = include_str!("../../tests/missions/gcs_small.toml");
-        let mission = Mission::parse(text, std::path::Path::new("gcs_small.toml")).unwrap();
-        let instance = Instance::generate(&mission, mission.mission.seed);
-        let timing = Timing::from_section(&mission.protocol);
-        let mut d = Drone::new(
-            Role::Follower(3),
-            &instance,
-            timing,
-            Flight::defaults(),
-            Time(0),
-        );
-        d.station = Some(Assign {
-            leader: 0,
-            follower: 3,
-            seq: 1,
-            sector: 1,
-            x_m: 100.0,
-            y_m: 50.0,
-            orbit_radius_m: 30.0,
-        });
-        d.phase = Phase::Landed;
-        d
+        Drone::follower_at_station(Phase::Landed, false)
     }
 
     fn on_pad(battery_pct: f64) -> VehicleState {

@@ -521,35 +521,14 @@ impl Roster {
 #[cfg(test)]
 mod tests {
     use super::super::succession::{RosterEntry, RosterMsg, Watch};
-    use super::super::{Flight, Role};
     use super::*;
     use crate::autopilot::Intent;
-    use crate::coalition::instance::Instance;
-    use crate::coalition::protocol::messages::Assign;
-    use crate::model::Mission;
 
     const S: u64 = 1_000_000;
 
     /// Follower 3 orbiting sector 1 of coalition 0, the default bands.
     fn member() -> Drone {
-        let text = include_str!("../../tests/missions/gcs_small.toml");
-        let mission = Mission::parse(text, std::path::Path::new("gcs_small.toml")).unwrap();
-        let instance = Instance::generate(&mission, mission.mission.seed);
-        let flight = Flight::defaults();
-        let timing = Timing::from_section(&mission.protocol);
-        let mut d = Drone::new(Role::Follower(3), &instance, timing, flight, Time(0));
-        d.station = Some(Assign {
-            leader: 0,
-            follower: 3,
-            seq: 1,
-            sector: 1,
-            x_m: 100.0,
-            y_m: 50.0,
-            orbit_radius_m: 30.0,
-        });
-        d.airborne = true;
-        d.phase = Phase::Orbiting;
-        d
+        Drone::follower_at_station(Phase::Orbiting, true)
     }
 
     fn roster(epoch: u32, follower: usize) -> RosterMsg {

@@ -92,11 +92,18 @@ pub fn transit_alt_m(
     orbit_radius_m: f64,
     track: &Track,
 ) -> f64 {
-    let sectors = coalitions
-        .get(track.coalition)
-        .map_or(1, |co| co.sectors.len());
-    let own = layers::follower_alt_m(flight, track.coalition, track.sector, sectors);
+    let own = layers::follower_alt_m(
+        flight,
+        track.coalition,
+        track.sector,
+        sectors(coalitions, track.coalition),
+    );
     band_near(flight, coalitions, orbit_radius_m, track, own, false)
+}
+
+/// Sectors of coalition `k` of `coalitions` (1 for a coalition unknown).
+pub fn sectors(coalitions: &[Coalition], k: usize) -> usize {
+    coalitions.get(k).map_or(1, |co| co.sectors.len())
 }
 
 /// A relief's transit band ([`super::replace::Relief`]): as a transit's,
@@ -109,10 +116,12 @@ pub fn relief_transit_alt_m(
     orbit_radius_m: f64,
     track: &Track,
 ) -> f64 {
-    let sectors = coalitions
-        .get(track.coalition)
-        .map_or(1, |co| co.sectors.len());
-    let own = layers::relief_alt_m(flight, track.coalition, track.sector, sectors);
+    let own = layers::relief_alt_m(
+        flight,
+        track.coalition,
+        track.sector,
+        sectors(coalitions, track.coalition),
+    );
     band_near(flight, coalitions, orbit_radius_m, track, own, true)
 }
 

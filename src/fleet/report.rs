@@ -153,11 +153,7 @@ impl Tracker {
     pub fn tick(&mut self, t: f64) {
         self.now = self.now.max(t);
         let flown = self.flown();
-        let c = if self.places == 0 {
-            1.0
-        } else {
-            flown.len() as f64 / self.places as f64
-        };
+        let c = self.fraction(flown.len());
         let held: Vec<(usize, usize)> = flown.iter().map(|a| (a.coalition, a.sector)).collect();
         self.timeline.update(self.now, &held);
         self.note_handovers();
@@ -225,10 +221,15 @@ impl Tracker {
 
     /// Fraction of the places with an orbiting follower.
     pub fn covered(&self) -> f64 {
+        self.fraction(self.flown().len())
+    }
+
+    /// `held` places as a fraction of the mission's.
+    fn fraction(&self, held: usize) -> f64 {
         if self.places == 0 {
             return 1.0;
         }
-        self.flown().len() as f64 / self.places as f64
+        held as f64 / self.places as f64
     }
 
     /// Places held by orbiting followers.
