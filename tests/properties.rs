@@ -3,7 +3,7 @@
 
 use firewatch::coalition::evaluate::{evaluate, EvalOptions};
 use firewatch::coalition::protocol::network::LinkModel;
-use firewatch::coalition::protocol::run::{run, Distributed, RunConfig};
+use firewatch::coalition::protocol::run::{fill_value, run, Distributed, RunConfig};
 use firewatch::coalition::protocol::{Time, Timing};
 use firewatch::coalition::value::{Requirement, Score};
 use firewatch::coalition::{centralized, Assigned, Assignment, Instance};
@@ -224,14 +224,17 @@ proptest! {
     }
 
     #[test]
-    fn auction_without_loss_is_within_places_times_epsilon(s in small()) {
+    fn auction_without_loss_is_within_places_times_its_epsilon(s in small()) {
         let inst = instance(&s);
         let best = brute_force(&inst);
         let rec = evaluate(&inst, &options(0.0)).unwrap();
         let a = &rec.methods.auction;
         let eps = ProtocolSection::default().auction_epsilon_m;
+        prop_assert!(a.completed);
         prop_assert_eq!(a.filled, best.filled);
-        prop_assert!(a.total_distance_m <= best.distance_m + inst.places().len() as f64 * eps + 1e-6);
+        // epsilon, or the larger increment of a price war it went through.
+        prop_assert!(a.epsilon_m <= fill_value(&inst).max_step_m.max(eps));
+        prop_assert!(a.total_distance_m <= best.distance_m + inst.places().len() as f64 * a.epsilon_m + 1e-6);
     }
 }
 
@@ -304,4 +307,46 @@ fn global_at_a_thousand_followers_costs_at_most_50_frames_each() {
     assert!((got - opt).abs() < 1e-6 * opt, "{got} vs {opt}");
     let per = r.stats.frames() as f64 / 1000.0;
     assert!(per <= 50.0, "{per} frames per follower");
+}
+
+/// More places than followers and two leaders 58 m apart: a price war over
+/// the whole fill value, which at epsilon increments ran into the hour's
+/// limit with no place filled (a CI run's shrunk proptest case, 619,828
+/// frames). Doubling a losing sector's increment ends it.
+#[test]
+fn a_price_war_between_two_leaders_side_by_side_ends_with_the_optimum_places() {
+    let s = Small {
+        coalitions: vec![
+            (435.2176932305448, 1554.7075763750227),
+            (490.0898034727501, 1574.6979220819533),
+        ],
+        sectors: 3,
+        followers: vec![
+            (0.0, 0.0, 400.0, 0.0),
+            (2090.182978907351, 3480.041539397257, 1170.405876834209, 0.0),
+            (0.0, 3029.360601195474, 798.6277664686406, 0.0),
+            (
+                2481.258816829569,
+                3945.5328608584027,
+                833.5916390257397,
+                0.0,
+            ),
+            (0.0, 3230.247142568762, 1092.7670385084223, 0.0),
+        ],
+        need: 0.0,
+    };
+    let inst = instance(&s);
+    let best = brute_force(&inst);
+    let rec = evaluate(&inst, &options(0.0)).unwrap();
+    let a = &rec.methods.auction;
+    eprintln!(
+        "auction: filled {} of {}, {:.1} m against {:.1} m, {} frames, {} rounds, {:.1} s, epsilon {:.2} m",
+        a.filled, best.filled, a.total_distance_m, best.distance_m, a.messages, a.rounds, a.formation_time_s, a.epsilon_m
+    );
+    assert!(a.completed);
+    assert_eq!(a.filled, best.filled);
+    assert!(
+        a.total_distance_m <= best.distance_m + inst.places().len() as f64 * a.epsilon_m + 1e-6
+    );
+    assert!(a.messages < 20_000, "{} frames", a.messages);
 }

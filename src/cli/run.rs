@@ -98,6 +98,7 @@ pub(super) fn run_cmd(a: RunArgs) -> Result<(), CliError> {
             rounds: 0,
             formation_time_s: 0.0,
             completed: true,
+            epsilon_m: 0.0,
         }
     };
     let central = record(centralized.0.clone(), 0);

@@ -80,6 +80,11 @@ pub struct MethodRecord {
     pub formation_time_s: f64,
     /// True when every leader finished.
     pub completed: bool,
+    /// The auction's largest bid increment epsilon, metres: its total
+    /// distance is within places times this of the optimum (0 for the
+    /// other methods).
+    #[serde(default)]
+    pub epsilon_m: f64,
 }
 
 /// Every method.
@@ -205,6 +210,7 @@ pub fn evaluate(inst: &Instance, opts: &EvalOptions) -> Result<ScenarioRecord, E
                 rounds: 0,
                 formation_time_s: 0.0,
                 completed: true,
+                epsilon_m: 0.0,
             })
         };
     let centralized = record("centralized", &central)?;
@@ -225,6 +231,7 @@ pub fn evaluate(inst: &Instance, opts: &EvalOptions) -> Result<ScenarioRecord, E
         rec.rounds = r.rounds;
         rec.formation_time_s = r.formation_time_s;
         rec.completed = r.completed;
+        rec.epsilon_m = r.epsilon_m;
         Ok(rec)
     };
     let paper = distributed(Distributed::Paper, "paper", 1)?;

@@ -26,9 +26,10 @@ use serde::{Deserialize, Serialize};
 use crate::autopilot::{Event, FailsafeReason, Intent, VehicleState};
 use crate::coalition::instance::{Coalition, Instance};
 use crate::coalition::protocol::auction_follower::AuctionFollower;
+use crate::coalition::protocol::auction_leader::FillValue;
 use crate::coalition::protocol::global_leader::GlobalLeader;
 use crate::coalition::protocol::messages::Assign;
-use crate::coalition::protocol::run::fill_value_m;
+use crate::coalition::protocol::run::fill_value;
 use crate::coalition::protocol::{Addr, Leader, Machine, Message, Time, Timing, Transmit};
 use crate::model::{GeoOrigin, Vec2};
 
@@ -188,7 +189,7 @@ pub struct Drone {
     round: Option<replace::Round>,
     next_check: Time,
     timing: Timing,
-    fill_value_m: f64,
+    fill: FillValue,
     /// Every coalition of the mission (a successor leads one of them).
     coalitions: Vec<Coalition>,
     /// The coalition a follower leads as successor of its failed leader.
@@ -284,7 +285,7 @@ impl Drone {
             round: None,
             next_check: now,
             timing,
-            fill_value_m: fill_value_m(instance),
+            fill: fill_value(instance),
             coalitions: instance.coalitions.clone(),
             leads: None,
             watch: None,
@@ -586,7 +587,7 @@ impl Drone {
                 s,
                 self.orbit_radius_m,
                 self.timing,
-                self.fill_value_m,
+                self.fill,
                 now,
             ));
         }

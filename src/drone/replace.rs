@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 
 use super::{Drone, Phase, Role};
 use crate::coalition::instance::Coalition;
-use crate::coalition::protocol::auction_leader::AuctionLeader;
+use crate::coalition::protocol::auction_leader::{AuctionLeader, FillValue};
 use crate::coalition::protocol::{Leader, Machine, Message, Time, Timing, Transmit};
 
 /// Seconds without a member's status before it counts as failed.
@@ -217,14 +217,14 @@ impl Round {
         sector: usize,
         orbit_radius_m: f64,
         timing: Timing,
-        fill_value_m: f64,
+        fill: FillValue,
         now: Time,
     ) -> Round {
         let mut one = co.clone();
         one.sectors = vec![co.sectors[sector]];
         Round {
             sector,
-            machine: AuctionLeader::new(one, orbit_radius_m, timing, now, fill_value_m),
+            machine: AuctionLeader::new(one, orbit_radius_m, timing, now, fill),
         }
     }
 

@@ -15,9 +15,17 @@
 //! the same monotone sequence of bids a message-per-step auction would give
 //! them, without the price wars between sectors of one coalition.
 //!
+//! A sector that keeps losing is in a price war: with more open sectors than
+//! followers to fill them, prices must climb by the whole fill value before
+//! the sectors left over see that staying empty is as good, and at a margin
+//! plus `epsilon` a climb that took hours of radio time. Past
+//! [`WAR_AFTER_LOSSES`] bids lost over the radio, each further loss doubles
+//! the sector's increment, up to [`FillValue::max_step_m`].
+//!
 //! When no sector is open and nothing changed for a quiet spell the leader
 //! commits its holders (Assign). Prices start at zero and only rise, so the
-//! result is within `places * epsilon` metres of the optimum (docs/auction.md).
+//! result is within `places` times the largest increment used of the optimum
+//! (`places * epsilon` without a war; docs/auction.md).
 //! Leaders never hear from each other: prices are all they share, and only
 //! through the followers.
 
@@ -31,6 +39,13 @@ use crate::coalition::instance::Coalition;
 /// Bound on the in-memory bidding steps of one round (each step raises a
 /// price by at least epsilon, so this is never reached in practice).
 const LOCAL_STEPS: usize = 1_000_000;
+
+/// Bids a sector loses to other leaders at `epsilon` increments before it
+/// takes itself to be in a price war. At 64 the Fig. 4 scenarios lost up
+/// to 31 % of distance to wars they end anyway within a few hundred rounds;
+/// at 256 they stay exact and the war of `tests/properties.rs` ends in
+/// about 10,000 frames instead of running out of its hour.
+pub const WAR_AFTER_LOSSES: u32 = 256;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Phase {
@@ -50,6 +65,17 @@ enum Stage {
     Held,
 }
 
+/// What filling a place is worth, and how far a sector's increment climbs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FillValue {
+    /// A filled place's value, metres: more than any total distance.
+    pub value_m: f64,
+    /// The largest bid increment, metres: small enough that one per place
+    /// together stay below what one more filled place is worth over the
+    /// distances, so a war never costs a place.
+    pub max_step_m: f64,
+}
+
 /// The follower a sector is after or holds.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Target {
@@ -62,6 +88,8 @@ struct Target {
 struct Slot {
     target: Option<Target>,
     confirmed: bool,
+    /// Bids it lost to other leaders (outbid, refused).
+    lost: u32,
 }
 
 impl Slot {
@@ -79,6 +107,9 @@ pub struct AuctionLeader {
     phase: Phase,
     fill_value: f64,
     epsilon: f64,
+    max_step: f64,
+    /// Largest increment epsilon of a bid so far.
+    used_step: f64,
     slots: Vec<Slot>,
     /// Bids out: seq -> (sector, follower, amount).
     bids: BTreeMap<u16, (usize, u16, f64)>,
@@ -89,21 +120,23 @@ pub struct AuctionLeader {
 }
 
 impl AuctionLeader {
-    /// A leader for `co` that proposes at `start`. `fill_value_m` must exceed
+    /// A leader for `co` that proposes at `start`. `fill.value_m` must exceed
     /// any total distance of an allocation.
     pub fn new(
         co: Coalition,
         orbit_radius_m: f64,
         timing: Timing,
         start: Time,
-        fill_value_m: f64,
+        fill: FillValue,
     ) -> AuctionLeader {
         let slots = vec![Slot::default(); co.sectors.len()];
         AuctionLeader {
             base: LeaderBase::new(co, orbit_radius_m, timing, start),
             phase: Phase::Collecting,
-            fill_value: fill_value_m,
+            fill_value: fill.value_m,
             epsilon: timing.epsilon_m,
+            max_step: fill.max_step_m.max(timing.epsilon_m),
+            used_step: 0.0,
             slots,
             bids: BTreeMap::new(),
             assigns: BTreeMap::new(),
@@ -166,6 +199,14 @@ impl AuctionLeader {
         (best, second)
     }
 
+    /// The increment epsilon of sector `s`'s next bid: epsilon, doubled by
+    /// each bid it lost past [`WAR_AFTER_LOSSES`], at most the fill value's
+    /// largest step.
+    fn step(&self, s: usize) -> f64 {
+        let war = self.slots[s].lost.saturating_sub(WAR_AFTER_LOSSES).min(60);
+        (self.epsilon * 2f64.powi(war as i32)).min(self.max_step)
+    }
+
     fn changed(&mut self, now: Time) {
         self.last_change = now;
     }
@@ -187,7 +228,9 @@ impl AuctionLeader {
                     _ => None,
                 });
             let Some((s, j, v, second)) = next else { break };
-            let amount = self.price(j) + (v - second) + self.epsilon;
+            let step = self.step(s);
+            self.used_step = self.used_step.max(step);
+            let amount = self.price(j) + (v - second) + step;
             for slot in &mut self.slots {
                 if slot.target.is_some_and(|t| t.follower == j) {
                     slot.target = None;
@@ -322,6 +365,7 @@ impl AuctionLeader {
             && slot.target.is_some_and(|t| t.amount < price)
         {
             self.slots[sector].target = None;
+            self.slots[sector].lost += 1;
         }
         self.raise(j, price);
         self.changed(now);
@@ -356,6 +400,7 @@ impl AuctionLeader {
                 });
             } else {
                 self.slots[s].target = None;
+                self.slots[s].lost += 1;
             }
         }
         self.changed(now);
@@ -509,6 +554,7 @@ impl Leader for AuctionLeader {
             done: self.phase == Phase::Done,
             rounds: self.base.rounds,
             finished_at: self.base.finished_at,
+            epsilon_m: self.used_step,
         }
     }
 

@@ -260,5 +260,6 @@ pub fn run(inst: &Instance, link: LinkModel, timing: Timing, seed: u64, limit: T
         rounds: agents.iter().map(|a| a.bids).max().unwrap_or(0),
         formation_time_s: settled.unwrap_or(Time::ZERO).secs(),
         completed: agents.iter().all(|a| a.wake().is_none()),
+        epsilon_m: 0.0,
     }
 }

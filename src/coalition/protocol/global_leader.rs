@@ -321,6 +321,7 @@ impl Leader for GlobalLeader {
             done: self.phase == Phase::Done,
             rounds: self.base.rounds,
             finished_at: self.base.finished_at,
+            epsilon_m: 0.0,
         }
     }
 

@@ -120,6 +120,10 @@ pub struct LeaderOutcome {
     pub rounds: u32,
     /// When it finished.
     pub finished_at: Option<Time>,
+    /// The largest bid increment epsilon it used, metres (0 without
+    /// prices): an auction leader is within its places times this of the
+    /// optimum.
+    pub epsilon_m: f64,
 }
 
 /// A leader machine.

@@ -257,6 +257,7 @@ impl Leader for PaperLeader {
             done: self.phase == Phase::Done,
             rounds: self.base.rounds,
             finished_at: self.base.finished_at,
+            epsilon_m: 0.0,
         }
     }
 

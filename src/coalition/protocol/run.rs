@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::auction_follower::AuctionFollower;
-use super::auction_leader::AuctionLeader;
+use super::auction_leader::{AuctionLeader, FillValue};
 use super::global_leader::GlobalLeader;
 use super::network::{Harness, LinkModel, NetStats, SimNet};
 use super::paper_follower::PaperFollower;
@@ -53,19 +53,36 @@ pub struct RunResult {
     pub formation_time_s: f64,
     /// True when every leader finished within the limit.
     pub completed: bool,
+    /// The largest bid increment epsilon a leader used, metres (0 without
+    /// prices).
+    #[serde(default)]
+    pub epsilon_m: f64,
 }
 
-/// Value of a filled place in the auction: more than any total distance.
+/// Value of a filled place in the auction, `(places + 1)` field diagonals:
+/// more than any total distance, by one diagonal.
 pub fn fill_value_m(inst: &Instance) -> f64 {
+    fill_value(inst).value_m
+}
+
+/// The auction's fill value and its largest bid increment: half a diagonal
+/// over the places, so that the increments of every place together (the
+/// auction's distance from the optimum) stay below the diagonal by which
+/// one more filled place outweighs any total distance.
+pub fn fill_value(inst: &Instance) -> FillValue {
     let diag = inst.scenario.field_m * std::f64::consts::SQRT_2;
-    (inst.places().len() as f64 + 1.0) * diag
+    let places = inst.places().len().max(1) as f64;
+    FillValue {
+        value_m: (places + 1.0) * diag,
+        max_step_m: diag / (2.0 * places),
+    }
 }
 
 /// Run `method` on `inst`.
 pub fn run(inst: &Instance, method: Distributed, cfg: &RunConfig) -> RunResult {
     let start = Time::ZERO;
     let orbit = inst.orbit_radius_m;
-    let fill = fill_value_m(inst);
+    let fill = fill_value(inst);
     let fleet: Vec<u16> = (0..inst.followers().len() as u16).collect();
     let co = inst.coalitions.iter();
     let fo = inst.followers().iter();
@@ -140,5 +157,6 @@ pub fn run(inst: &Instance, method: Distributed, cfg: &RunConfig) -> RunResult {
             .unwrap_or(h.now)
             .secs(),
         completed: outcomes.iter().all(|o| o.done),
+        epsilon_m: outcomes.iter().map(|o| o.epsilon_m).fold(0.0, f64::max),
     }
 }
