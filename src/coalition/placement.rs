@@ -9,6 +9,12 @@
 //! `sum_k min(overlap_k, target)` (first) and the smallest distance between
 //! two centres (second). The step halves when no leader can improve; the walk
 //! ends below one metre.
+//!
+//! When the fire moves ([`replace`]), the same walk starts from where the
+//! zones are and moves only those that lie below the target over the new
+//! perimeter: a zone still over the fire keeps its members where they are.
+//! Every drone computes it from the same perimeter and the same centres, so
+//! they all reach the same zones without a message.
 
 use serde::{Deserialize, Serialize};
 
@@ -53,8 +59,57 @@ impl Placement {
 
 /// Place `count` coalition zones of `radius` over `fire` in a field of side `field`.
 pub fn place(fire: &FireZone, field: f64, count: usize, radius: f64, target: f64) -> Placement {
+    let centres = initial_centres(fire, count);
+    let movable = vec![true; count];
+    walk(fire, field, centres, &movable, radius, target)
+}
+
+/// Re-place zones of `radius` at `centres` over a new `fire`: those below
+/// `target` walk from where they are, the others stay.
+pub fn replace(
+    fire: &FireZone,
+    field: f64,
+    centres: &[Vec2],
+    radius: f64,
+    target: f64,
+) -> Placement {
     let poly = fire.polygon();
-    let mut centres = initial_centres(fire, count);
+    let overlaps: Vec<f64> = centres
+        .iter()
+        .map(|c| overlap_of(&poly, *c, radius))
+        .collect();
+    let movable: Vec<bool> = overlaps.iter().map(|o| *o < target - 1e-9).collect();
+    // A zone that no longer touches the fire starts from the point inside
+    // it nearest to where it is (the walk needs an overlap to climb).
+    let inside = inside_points(fire);
+    let start = centres
+        .iter()
+        .zip(&overlaps)
+        .map(|(c, o)| {
+            if *o > 0.0 {
+                return *c;
+            }
+            inside
+                .iter()
+                .copied()
+                .min_by(|a, b| (*a - c).norm().total_cmp(&(*b - c).norm()))
+                .unwrap_or(*c)
+        })
+        .collect();
+    walk(fire, field, start, &movable, radius, target)
+}
+
+/// The greedy displacement of the `movable` zones from `centres`.
+fn walk(
+    fire: &FireZone,
+    field: f64,
+    mut centres: Vec<Vec2>,
+    movable: &[bool],
+    radius: f64,
+    target: f64,
+) -> Placement {
+    let count = centres.len();
+    let poly = fire.polygon();
     let mut overlaps: Vec<f64> = centres
         .iter()
         .map(|c| overlap_of(&poly, *c, radius))
@@ -75,7 +130,7 @@ pub fn place(fire: &FireZone, field: f64, count: usize, radius: f64, target: f64
     while step >= 1.0 && iterations < 2_000 {
         iterations += 1;
         let mut improved = false;
-        for k in 0..count {
+        for k in (0..count).filter(|k| movable[*k]) {
             let base = score(&overlaps, &centres);
             let mut best: Option<(f64, Vec2, f64)> = None;
             let old = centres[k];
@@ -133,20 +188,7 @@ fn min_separation(cs: &[Vec2]) -> f64 {
 /// Farthest-point sampling of grid points inside the fire, starting from the
 /// point nearest the fire's centre.
 fn initial_centres(fire: &FireZone, count: usize) -> Vec<Vec2> {
-    let (min, max) = fire.bounds();
-    let n = 24;
-    let mut inside = Vec::new();
-    for i in 0..n {
-        for j in 0..n {
-            let p = Vec2::new(
-                min.x + (max.x - min.x) * (i as f64 + 0.5) / n as f64,
-                min.y + (max.y - min.y) * (j as f64 + 0.5) / n as f64,
-            );
-            if fire.contains(p) {
-                inside.push(p);
-            }
-        }
-    }
+    let mut inside = inside_points(fire);
     let centre = fire.centre();
     if inside.is_empty() {
         inside.push(centre);
@@ -176,6 +218,25 @@ fn initial_centres(fire: &FireZone, count: usize) -> Vec<Vec2> {
     chosen
 }
 
+/// The points of a 24 x 24 grid over the fire's bounds that lie inside it.
+fn inside_points(fire: &FireZone) -> Vec<Vec2> {
+    let (min, max) = fire.bounds();
+    let n = 24;
+    let mut inside = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            let p = Vec2::new(
+                min.x + (max.x - min.x) * (i as f64 + 0.5) / n as f64,
+                min.y + (max.y - min.y) * (j as f64 + 0.5) / n as f64,
+            );
+            if fire.contains(p) {
+                inside.push(p);
+            }
+        }
+    }
+    inside
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -201,5 +262,48 @@ mod tests {
         let p = place(&fire, 10_000.0, 3, 2_000.0, 0.8);
         assert!(!p.reached());
         assert!(p.shortfall().unwrap().contains("coalitions.min_overlap"));
+    }
+
+    /// The fire moves 1.5 km east: the zones it left walk after it from
+    /// where they were and reach the target again; a zone it still covers
+    /// stays put; the same inputs give the same zones.
+    #[test]
+    fn zones_the_fire_left_walk_after_it_and_the_others_stay() {
+        let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(3);
+        let fire = FireZone::random(&mut rng, 10_000.0, 14, 2_500.0, 0.4);
+        let before = place(&fire, 10_000.0, 3, 800.0, 0.8);
+        assert!(before.reached());
+        let moved: Vec<Vec2> = fire
+            .vertices()
+            .iter()
+            .map(|v| *v + Vec2::new(1_500.0, 0.0))
+            .collect();
+        let moved = FireZone::from_ring(&moved);
+        let after = replace(&moved, 12_000.0, &before.centres, 800.0, 0.8);
+        assert!(after.reached(), "{after:?}");
+        let poly = moved.polygon();
+        for (b, a) in before.centres.iter().zip(&after.centres) {
+            if overlap_of(&poly, *b, 800.0) >= 0.8 {
+                assert_eq!(a, b);
+            } else {
+                assert_ne!(a, b);
+            }
+        }
+        assert!(before
+            .centres
+            .iter()
+            .any(|c| overlap_of(&poly, *c, 800.0) < 0.8));
+        let again = replace(&moved, 12_000.0, &before.centres, 800.0, 0.8);
+        assert_eq!(again.centres, after.centres);
+        // A zone the fire left altogether starts from inside the fire.
+        let far = FireZone::from_ring(
+            &fire
+                .vertices()
+                .iter()
+                .map(|v| *v + Vec2::new(6_000.0, 0.0))
+                .collect::<Vec<_>>(),
+        );
+        let jumped = replace(&far, 20_000.0, &before.centres, 800.0, 0.8);
+        assert!(jumped.reached(), "{jumped:?}");
     }
 }

@@ -17,6 +17,7 @@ pub mod layers;
 pub mod orphan;
 pub mod rejoin;
 pub mod replace;
+pub mod replan;
 pub mod status;
 pub mod succession;
 pub mod transit;
@@ -226,6 +227,8 @@ pub struct Drone {
     /// Whether this member relieves another (decided by the first roster
     /// that names it: [`Drone::note_relief`]); none before.
     is_relief: Option<bool>,
+    /// Re-placement over a moved fire ([`replan`]).
+    replan: replan::Replan,
 }
 
 impl Drone {
@@ -309,6 +312,11 @@ impl Drone {
             pads: instance.followers().to_vec(),
             in_relief_band: false,
             is_relief: None,
+            replan: replan::Replan {
+                field_m: instance.scenario.field_m,
+                target: instance.placement.target,
+                update: None,
+            },
         };
         if let Role::Leader(_) = role {
             // Leaders fly to the fire at once and form their coalition
@@ -749,6 +757,7 @@ impl Drone {
                         .offered
                         .filter(|a| a.leader == leader && a.sector == sector);
                     if let Some(a) = offer {
+                        let a = self.placed_station(a);
                         self.station = Some(a);
                         self.is_relief = None;
                         if let Role::Follower(j) = self.role {
