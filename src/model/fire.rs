@@ -70,6 +70,17 @@ impl FireZone {
         }
     }
 
+    /// The zone as a reported perimeter (x longitude, y latitude,
+    /// degrees) of `origin`'s frame: the inverse of
+    /// [`FireZone::from_perimeter`].
+    pub fn to_perimeter(&self, origin: &GeoOrigin) -> MultiPolygon<f64> {
+        use geo::MapCoords;
+        self.area.map_coords(|c| {
+            let (lat, lon) = origin.to_wgs84(Vec2::new(c.x, c.y));
+            Coord { x: lon, y: lat }
+        })
+    }
+
     /// The zone as a `geo` multipolygon.
     pub fn polygon(&self) -> MultiPolygon<f64> {
         self.area.clone()

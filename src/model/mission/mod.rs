@@ -220,6 +220,44 @@ pub struct FireSection {
     /// Relative spread of the vertex radii, in `[0, 0.9]`; larger is more ragged.
     #[serde(default = "default_irregularity")]
     pub irregularity: f64,
+    /// How the fire grows over the mission (src/model/growth.rs); without
+    /// it the fire stands still.
+    #[serde(default)]
+    pub spread: Option<SpreadSection>,
+    /// Seconds between two perimeter updates the runner publishes to the
+    /// fleet while the fire grows, as an incident's mapping flights bring
+    /// them.
+    #[serde(default = "default_update_s")]
+    pub update_s: f64,
+}
+
+/// `[fire.spread]`: the head fire's rate of spread and the wind.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpreadSection {
+    /// Rate of spread of the head fire, m/s (a grass fire in a fresh wind
+    /// runs 0.5 to 2 m/s, timber litter 0.01 to 0.1).
+    pub head_ros_mps: f64,
+    /// Midflame wind speed, m/s.
+    pub wind_mps: f64,
+    /// Compass direction the wind blows from, degrees (as a weather report
+    /// gives it; the head fire runs the opposite way).
+    pub wind_from_deg: f64,
+}
+
+impl SpreadSection {
+    /// The growth model's spread.
+    pub fn spread(&self) -> crate::model::growth::Spread {
+        crate::model::growth::Spread {
+            head_ros_mps: self.head_ros_mps,
+            wind_mps: self.wind_mps,
+            toward_rad: (self.wind_from_deg + 180.0).rem_euclid(360.0).to_radians(),
+        }
+    }
+}
+
+fn default_update_s() -> f64 {
+    300.0
 }
 
 fn default_vertices() -> usize {
@@ -604,5 +642,42 @@ flight_time_s = [600, 1200]
             .unwrap_err()
             .to_string();
         assert!(e.contains("radius_km"), "{e}");
+    }
+
+    #[test]
+    fn a_fire_spread_reads_as_the_growth_model_and_bad_values_name_their_field() {
+        let m = Mission::parse(MINIMAL, Path::new("m.toml")).unwrap();
+        assert!(m.fire.spread.is_none());
+        assert_eq!(m.fire.update_s, 300.0);
+        let spread = "mean_radius_m = 2000\nupdate_s = 120\nspread = { head_ros_mps = 0.5, wind_mps = 6, wind_from_deg = 225 }";
+        let text = MINIMAL.replace("mean_radius_m = 2000", spread);
+        let m = Mission::parse(&text, Path::new("m.toml")).unwrap();
+        assert_eq!(m.fire.update_s, 120.0);
+        let s = m.fire.spread.unwrap().spread();
+        // From the south-west: the head fire runs north-east (45 degrees).
+        assert!((s.toward_rad - 45f64.to_radians()).abs() < 1e-12);
+        assert_eq!((s.head_ros_mps, s.wind_mps), (0.5, 6.0));
+        for (bad, field) in [
+            (
+                "head_ros_mps = 0.5",
+                "head_ros_mps = -1",
+                "fire.spread.head_ros_mps",
+            ),
+            ("wind_mps = 6", "wind_mps = 100", "fire.spread.wind_mps"),
+            (
+                "wind_from_deg = 225",
+                "wind_from_deg = 360",
+                "fire.spread.wind_from_deg",
+            ),
+            ("update_s = 120", "update_s = 0", "fire.update_s"),
+        ]
+        .map(|(a, b, f)| (text.replace(a, b), f))
+        {
+            let e = Mission::parse(&bad, Path::new("m.toml"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with("m.toml:"), "{e}");
+            assert!(e.contains(&format!("`{field}`")), "{e}");
+        }
     }
 }

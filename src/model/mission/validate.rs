@@ -79,6 +79,35 @@ impl Mission {
                 }
             }
         }
+        if !(f.update_s.is_finite() && f.update_s >= 1.0) {
+            return bad(
+                "fire.update_s",
+                format!("must be at least 1 second, got {}", f.update_s),
+            );
+        }
+        if let Some(s) = &f.spread {
+            if !(s.head_ros_mps.is_finite() && (0.0..=10.0).contains(&s.head_ros_mps)) {
+                return bad(
+                    "fire.spread.head_ros_mps",
+                    format!("must be 0..=10 m/s, got {}", s.head_ros_mps),
+                );
+            }
+            if !(s.wind_mps.is_finite() && (0.0..=40.0).contains(&s.wind_mps)) {
+                return bad(
+                    "fire.spread.wind_mps",
+                    format!("must be 0..=40 m/s, got {}", s.wind_mps),
+                );
+            }
+            if !(s.wind_from_deg.is_finite() && (0.0..360.0).contains(&s.wind_from_deg)) {
+                return bad(
+                    "fire.spread.wind_from_deg",
+                    format!(
+                        "must be a compass direction, 0 (north) up to 360 degrees, got {}",
+                        s.wind_from_deg
+                    ),
+                );
+            }
+        }
         let c = &self.coalitions;
         if c.count == 0 || c.count > 64 {
             return bad(
