@@ -189,5 +189,17 @@
       <field type="uint8_t" name="coalition">Coalition index of the sending leader.</field>
       <field type="uint8_t" name="count">Number of members listed (at most 16).</field>
     </message>
+    <message id="44010" name="FW_PERIMETER">
+      <description>One chunk of a fire perimeter (a MultiPolygon with holes, as a mapping flight reports it), from whoever publishes perimeters (the runner every fire.update_s, an operator's `firewatch perimeter`) to every drone. A perimeter is cut into chunks of at most 30 vertices, each chunk holding vertices of one ring of one polygon; a ring is the concatenation of its chunks in chunk order, its closing vertex (the first again) not sent. A receiver applies an update once it holds every chunk of it, and only if its number is above the highest it has applied (docs/swarm.md). Entries of lat and lon past vertex_count are 0.</description>
+      <field type="uint32_t" name="update">Update number: increases with every perimeter a publisher sends; a receiver keeps the highest it has applied and drops updates not above it.</field>
+      <field type="int32_t[30]" name="lat" units="degE7">Latitude (WGS84) of each vertex of this chunk, in ring order.</field>
+      <field type="int32_t[30]" name="lon" units="degE7">Longitude (WGS84) of each vertex of this chunk, in ring order.</field>
+      <field type="uint16_t" name="total_vertices">Vertices of the whole perimeter (every ring of every polygon, closing vertices not sent), the same in every chunk of the update: the chunks' vertex_count add up to it. At most 4096.</field>
+      <field type="uint8_t" name="chunk">Index of this chunk in the update, from 0.</field>
+      <field type="uint8_t" name="chunk_count">Chunks in the update (at least 1), the same in every chunk of it: the update is complete when chunks 0 to chunk_count - 1 have arrived.</field>
+      <field type="uint8_t" name="polygon">Index of the polygon the vertices belong to, from 0 (a spot fire is a polygon of its own).</field>
+      <field type="uint8_t" name="ring">Index of the ring in its polygon: 0 the exterior, 1 and up the holes (unburnt islands).</field>
+      <field type="uint8_t" name="vertex_count">Valid vertices in this chunk: 1 to 30.</field>
+    </message>
   </messages>
 </mavlink>

@@ -1,7 +1,7 @@
 """The Firewatch MAVLink dialect for pymavlink.
 
 dialect/firewatch.xml is ardupilotmega.xml (which includes common.xml) plus
-the swarm messages of dialect/firewatch_swarm.xml (FW_PROPOSAL ... FW_ROSTER,
+the swarm messages of dialect/firewatch_swarm.xml (FW_PROPOSAL ... FW_PERIMETER,
 ids 44000-44099). This module generates pymavlink bindings for it with
 pymavlink's own mavgen, beside the standard definitions pymavlink ships, and
 registers them as pymavlink.dialects.v20.firewatch, so that both of these

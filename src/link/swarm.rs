@@ -255,7 +255,7 @@ impl SwarmIds {
 
     /// The negotiation message in a frame from `source_system`, with its
     /// sender and recipient; `None` for swarm messages that are not part of
-    /// the negotiation (FW_STATUS, FW_ROSTER).
+    /// the negotiation (FW_STATUS, FW_ROSTER, FW_PERIMETER).
     pub fn decode(
         &self,
         source_system: u8,
@@ -403,7 +403,7 @@ pub fn to_swarm(msg: &Message, target_system: u8, target_component: u8) -> Swarm
 }
 
 /// The negotiation message a swarm message carries (its target aside), or
-/// `None` for FW_STATUS and FW_ROSTER.
+/// `None` for FW_STATUS, FW_ROSTER and FW_PERIMETER.
 pub fn from_swarm(msg: &SwarmMessage) -> Result<Option<Message>, DecodeError> {
     let m = match msg {
         SwarmMessage::FW_PROPOSAL(p) => Message::Proposal(Proposal {
@@ -471,7 +471,9 @@ pub fn from_swarm(msg: &SwarmMessage) -> Result<Option<Message>, DecodeError> {
             accept: flag("FW_ASSIGN_ACK", a.accept)?,
             price: a.price,
         }),
-        SwarmMessage::FW_STATUS(_) | SwarmMessage::FW_ROSTER(_) => return Ok(None),
+        SwarmMessage::FW_STATUS(_) | SwarmMessage::FW_ROSTER(_) | SwarmMessage::FW_PERIMETER(_) => {
+            return Ok(None)
+        }
     };
     Ok(Some(m))
 }
@@ -1183,6 +1185,7 @@ mod tests {
         for m in [
             SwarmMessage::FW_STATUS(Default::default()),
             SwarmMessage::FW_ROSTER(Default::default()),
+            SwarmMessage::FW_PERIMETER(Default::default()),
         ] {
             assert_eq!(ids.decode(1, &m), Ok(None));
         }

@@ -539,6 +539,13 @@ fn fold(msg: &mut SwarmMessage) {
             m.members.iter_mut().for_each(|v| *v %= 8);
             m.sectors.iter_mut().for_each(s);
         }
+        SwarmMessage::FW_PERIMETER(m) => {
+            m.chunk_count %= 4;
+            m.chunk %= 5;
+            m.vertex_count %= 32;
+            m.polygon %= 2;
+            m.ring %= 2;
+        }
     }
 }
 
