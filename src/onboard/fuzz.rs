@@ -392,6 +392,13 @@ pub fn assert_fleet_sends(item: &SwarmIn) {
                     .iter()
                     .all(|m| m.follower < FOLLOWERS as usize && m.sector < sectors)
         }
+        SwarmIn::Perimeter { perimeter, .. } => {
+            use geo::CoordsIter;
+            !perimeter.0.is_empty()
+                && perimeter
+                    .coords_iter()
+                    .all(|c| c.x.abs() <= 180.0 && c.y.abs() <= 90.0)
+        }
     };
     assert!(
         ok,

@@ -201,6 +201,8 @@ impl Companion {
                     }
                 }
                 SwarmIn::Roster { from, roster } => self.drone.handle_roster(from, &roster, t),
+                // wired by the drone's re-placement
+                SwarmIn::Perimeter { .. } => {}
             }
         }
         self.step(now);

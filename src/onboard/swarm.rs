@@ -9,6 +9,13 @@
 //! of a newer epoch makes its sender the leader of its coalition
 //! ([`SwarmIds::succeed`]).
 //!
+//! FW_PERIMETER chunks may come from any system id (the runner, an
+//! operator's ground station): they are not checked against the fleet's
+//! shape. The endpoint's [`Reassembler`] puts each update together and
+//! hands the drone the perimeter once every chunk of it has arrived
+//! ([`SwarmIn::Perimeter`]); what it refuses is counted in
+//! [`SwarmCounters::perimeter`].
+//!
 //! The decoder refuses numbers no drone sends (src/link/swarm.rs); with
 //! the fleet's [`FleetShape`] ([`SwarmEndpoint::with_shape`]) the endpoint
 //! also refuses indices no drone of this fleet sends: a sender, follower or
@@ -31,6 +38,7 @@ use crate::drone::succession::RosterMsg;
 use crate::drone::{Phase, Status};
 use crate::link::dialect::SwarmMessage;
 use crate::link::dialect::FW_ROSTER_DATA;
+use crate::link::perimeter::{PerimeterCounters, Reassembler};
 use crate::link::signing::{Key, Signer, Timestamp, Verifier, VerifyStats};
 use crate::link::swarm::{DecodeError, Received, SwarmIds, COMPANION_COMPONENT};
 use crate::link::{roster, status};
@@ -64,6 +72,14 @@ pub enum SwarmIn {
         from: Addr,
         /// The roster.
         roster: RosterMsg,
+    },
+    /// A fire perimeter whose every FW_PERIMETER chunk arrived, of an
+    /// update above the last one this endpoint handed over.
+    Perimeter {
+        /// Its update number.
+        update: u32,
+        /// The perimeter: x longitude, y latitude, degrees; rings closed.
+        perimeter: geo::MultiPolygon<f64>,
     },
 }
 
@@ -101,20 +117,28 @@ pub struct SwarmCounters {
     /// recipient leads one now (a follower that succeeded a leader): no
     /// leader talks to a leader.
     pub not_to_a_leader: u64,
+    /// What became of the FW_PERIMETER chunks the verifier accepted: taken,
+    /// repeated, malformed or stale, one each; and the perimeters handed to
+    /// the drone (`accepted`), refused once complete (`invalid`) or
+    /// discarded incomplete (`superseded`).
+    pub perimeter: PerimeterCounters,
 }
 
 impl SwarmCounters {
-    /// Frames dropped for any reason.
+    /// Frames dropped for any reason (perimeter chunks: malformed or
+    /// stale ones).
     pub fn rejected(&self) -> u64 {
         self.deframe.total_bad()
             + self.verify.dropped()
             + self.undecodable
             + self.out_of_range
             + self.own
+            + self.perimeter.refused()
     }
 
     /// Frames the verifier accepted, each counted by what became of it:
-    /// handed to the drone, stale, own, undecodable or out of range. Equal
+    /// handed to the drone, stale, own, undecodable, out of range, or a
+    /// perimeter chunk ([`PerimeterCounters::frames`]). Equal
     /// to `verify.accepted` always.
     pub fn accepted_accounted(&self) -> u64 {
         self.received
@@ -124,6 +148,7 @@ impl SwarmCounters {
             + self.own
             + self.undecodable
             + self.out_of_range
+            + self.perimeter.frames()
     }
 }
 
@@ -291,6 +316,7 @@ pub struct SwarmEndpoint {
     counters: SwarmCounters,
     out: VecDeque<Vec<u8>>,
     shape: Option<FleetShape>,
+    perimeters: Reassembler,
 }
 
 impl SwarmEndpoint {
@@ -309,6 +335,7 @@ impl SwarmEndpoint {
             counters: SwarmCounters::default(),
             out: VecDeque::new(),
             shape: None,
+            perimeters: Reassembler::new(),
         }
     }
 
@@ -400,6 +427,7 @@ impl SwarmEndpoint {
         let counters = &mut self.counters;
         let shape = self.shape.as_ref();
         let own = self.sysid;
+        let perimeters = &mut self.perimeters;
         // `feed` ends the datagram with the deframer's `finish()`.
         self.verifier
             .feed(&mut self.deframer, datagram, ts, |(h, _, msg), _sig| {
@@ -408,12 +436,27 @@ impl SwarmEndpoint {
                     counters.own += 1;
                     return;
                 }
+                // From anyone (an operator, the runner): the reassembler
+                // counts what it refuses.
+                if let (SwarmMessage::FW_PERIMETER(chunk), 1..) = (&msg, source) {
+                    match perimeters.push(source, chunk) {
+                        Ok(Some(p)) => got.push(SwarmIn::Perimeter {
+                            update: p.update,
+                            perimeter: p.perimeter,
+                        }),
+                        Ok(None) => {}
+                        Err(e) => tracing::debug!(error = %e, "perimeter chunk dropped"),
+                    }
+                    return;
+                }
                 match Self::admit(ids, shape, source, &msg) {
                     Ok(Some(item)) => {
                         match item {
                             SwarmIn::Negotiation(_) => counters.received += 1,
                             SwarmIn::Status { .. } => counters.statuses += 1,
                             SwarmIn::Roster { .. } => counters.rosters += 1,
+                            // Counted by the reassembler (handled above).
+                            SwarmIn::Perimeter { .. } => {}
                         }
                         got.push(item);
                     }
@@ -527,6 +570,7 @@ impl SwarmEndpoint {
         let mut c = self.counters;
         c.deframe = self.deframer.stats();
         c.verify = self.verifier.stats();
+        c.perimeter = self.perimeters.counters();
         c
     }
 }
