@@ -5,6 +5,7 @@
 mod companion;
 mod emulate;
 mod montecarlo;
+mod perimeter;
 mod plan;
 mod radio;
 mod run;
@@ -16,6 +17,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use crate::coalition::Method;
+use crate::model::perimeter::PerimeterError;
 use crate::model::{Mission, MissionError};
 
 /// Wildfire monitoring with coalitions of autonomous UAVs.
@@ -46,6 +48,9 @@ enum Command {
     Companion(companion::CompanionArgs),
     /// Emulated vehicles that speak MAVLink like ArduPilot and PX4 SITL.
     Emulate(emulate::EmulateArgs),
+    /// Push a fire perimeter (GeoJSON) to a running fleet: signed
+    /// FW_PERIMETER chunks on its swarm link.
+    Perimeter(perimeter::PerimeterArgs),
 }
 
 /// Options shared by the algorithm commands.
@@ -99,6 +104,9 @@ enum CliError {
     /// Bad mission file.
     #[error(transparent)]
     Mission(#[from] MissionError),
+    /// Bad perimeter file.
+    #[error(transparent)]
+    Perimeter(#[from] PerimeterError),
     /// Bad command-line value.
     #[error("{0}")]
     Usage(String),
@@ -136,10 +144,16 @@ pub fn main() -> ExitCode {
         Command::Companion(a) => companion::run(a),
         Command::Radio(a) => radio::run(a),
         Command::Simulate(a) => simulate::run(a),
+        Command::Perimeter(a) => perimeter::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e @ (CliError::Mission(_) | CliError::Usage(_) | CliError::Impossible(_))) => {
+        Err(
+            e @ (CliError::Mission(_)
+            | CliError::Perimeter(_)
+            | CliError::Usage(_)
+            | CliError::Impossible(_)),
+        ) => {
             eprintln!("error: {e}");
             ExitCode::from(2)
         }
