@@ -45,6 +45,7 @@ mod live_identity;
 mod onboard;
 mod orphan;
 mod perimeter;
+mod perimeter_push;
 mod progress;
 mod properties;
 mod reboot;

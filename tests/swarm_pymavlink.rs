@@ -5,6 +5,8 @@
 //! with another key, an unsigned one and a replay, and signs every frame it
 //! accepted again; Rust verifies those and gets every field back bit for
 //! bit, then verifies and decodes pymavlink's own FW_STATUS and FW_ROSTER.
+//! An operator's FW_PERIMETER chunk (system 255, component 190) makes the
+//! same round trip.
 //! Needs the venv that tests/run installs; fails, never skips, without it.
 
 use crate::common;
@@ -17,6 +19,7 @@ use firewatch::coalition::protocol::messages::{
 };
 use firewatch::coalition::protocol::{Addr, Message, Transmit};
 use firewatch::link::dialect::{FwPhase, FwRole, SwarmMessage, FW_ROSTER_DATA, FW_STATUS_DATA};
+use firewatch::link::perimeter::to_chunks;
 use firewatch::link::signing::{Key, Signer, Timestamp, Verifier};
 use firewatch::link::swarm::{sender, Received, SwarmIds, COMPANION_COMPONENT};
 use firewatch::link::Deframer;
@@ -171,6 +174,20 @@ fn frames() -> Vec<(MavHeader, SwarmMessage)> {
             count: 3,
         }),
     ));
+    // The first chunk of the incident's perimeter, from a ground station.
+    let fire = firewatch::model::perimeter::load(
+        &PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("mission_configs/incident_example.geojson"),
+    )
+    .unwrap();
+    let chunk = to_chunks(4_000_000_000, &fire).unwrap().remove(0);
+    v.push((
+        MavHeader {
+            system_id: 255,
+            component_id: 190,
+            sequence: 102,
+        },
+        SwarmMessage::FW_PERIMETER(chunk),
+    ));
     v
 }
 
@@ -255,7 +272,7 @@ fn pymavlink_and_rust_read_each_others_signed_swarm_frames() {
         assert_eq!(d["name"], name, "{d}");
         assert_eq!(d["id"], mavlink::Message::message_id(m), "{d}");
         assert_eq!(d["src"], h.system_id, "{d}");
-        assert_eq!(d["comp"], COMPANION_COMPONENT, "{d}");
+        assert_eq!(d["comp"], h.component_id, "{d}");
         assert_eq!(
             (d["signed"].as_bool(), d["link_id"].as_u64()),
             (Some(true), Some(RUST_LINK as u64)),
@@ -290,6 +307,12 @@ fn pymavlink_and_rust_read_each_others_signed_swarm_frames() {
     assert_eq!(field("FW_BID", "seq"), u16::MAX);
     assert_eq!(field("FW_STATUS", "relative_alt"), i32::MIN);
     assert_eq!(field("FW_STATUS", "phase"), FwPhase::FW_PHASE_FAILED as u8);
+    assert_eq!(field("FW_PERIMETER", "update"), 4_000_000_000u32);
+    assert_eq!(field("FW_PERIMETER", "vertex_count"), 28);
+    // The incident file's first vertex, [-111.676542, 35.155897].
+    assert_eq!(field("FW_PERIMETER", "lat")[0], 351_558_970);
+    assert_eq!(field("FW_PERIMETER", "lon")[0], -1_116_765_420);
+    assert_eq!(field("FW_PERIMETER", "lon")[29], 0);
     assert_eq!(
         field("FW_ROSTER", "members"),
         serde_json::json!([4, 5, 6, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0])

@@ -1,0 +1,259 @@
+//! `firewatch perimeter` over a real UDP socket on loopback: the operator's
+//! signed FW_PERIMETER chunks reach a drone's swarm endpoint, which hands
+//! over the file's perimeter vertex for vertex (to degE7); unsigned,
+//! tampered, older and malformed chunks are dropped and counted. A missing
+//! or malformed GeoJSON stops the command with exit code 2, naming it.
+
+use std::net::UdpSocket;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, SystemTime};
+
+use firewatch::companion::swarm::{SwarmEndpoint, SwarmIn};
+use firewatch::link::dialect::{SwarmMessage, FW_PERIMETER_DATA};
+use firewatch::link::perimeter::to_chunks;
+use firewatch::link::signing::{Key, Signer, Timestamp};
+use firewatch::link::swarm::SwarmIds;
+use firewatch::model::perimeter;
+use firewatch::onboard::swarm::FleetShape;
+use geo::{CoordsIter, MultiPolygon};
+use mavlink::{MavHeader, MavlinkVersion};
+
+const KEY: [u8; 32] = *b"firewatch perimeter push test ke";
+
+fn firewatch() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_firewatch"))
+}
+
+fn example() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("mission_configs/incident_example.geojson")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn key_file(dir: &Path) -> PathBuf {
+    let f = dir.join("fleet.key");
+    std::fs::write(&f, format!("{}\n", Key::new(KEY).to_hex())).unwrap();
+    f
+}
+
+fn now() -> Timestamp {
+    Timestamp::from_system_time(SystemTime::now())
+}
+
+/// Every vertex of every ring, in degE7, in order.
+fn e7(m: &MultiPolygon<f64>) -> Vec<Vec<(i64, i64)>> {
+    let ring = |r: &geo::LineString<f64>| {
+        r.coords_iter()
+            .map(|c| ((c.x * 1e7).round() as i64, (c.y * 1e7).round() as i64))
+            .collect()
+    };
+    m.0.iter()
+        .flat_map(|p| std::iter::once(ring(p.exterior())).chain(p.interiors().iter().map(ring)))
+        .collect()
+}
+
+/// The endpoint of follower system 8 in a fleet of 3 coalitions, with the
+/// fleet's shape (which an operator's system id 255 is outside of).
+fn endpoint() -> SwarmEndpoint {
+    SwarmEndpoint::new(Key::new(KEY), SwarmIds::new(3), 8).with_shape(FleetShape {
+        followers: 5,
+        sectors: vec![2, 2, 2],
+    })
+}
+
+fn perimeters(got: Vec<SwarmIn>) -> Vec<(u32, MultiPolygon<f64>)> {
+    got.into_iter()
+        .filter_map(|i| match i {
+            SwarmIn::Perimeter { update, perimeter } => Some((update, perimeter)),
+            _ => None,
+        })
+        .collect()
+}
+
+/// Signed frames of `chunks` from system 200, a second operator.
+fn signed(signer: &mut Signer, chunks: &[FW_PERIMETER_DATA]) -> Vec<Vec<u8>> {
+    chunks
+        .iter()
+        .zip(0u8..)
+        .map(|(c, sequence)| {
+            let h = MavHeader {
+                system_id: 200,
+                component_id: 190,
+                sequence,
+            };
+            signer
+                .sign(h, &SwarmMessage::FW_PERIMETER(c.clone()), now())
+                .unwrap()
+        })
+        .collect()
+}
+
+#[test]
+fn a_pushed_perimeter_reaches_the_fleet_and_bad_chunks_are_counted() {
+    let dir = scratch("perimeter-push");
+    let key = key_file(&dir);
+    let fleet = UdpSocket::bind("127.0.0.1:0").unwrap();
+    fleet
+        .set_read_timeout(Some(Duration::from_secs(10)))
+        .unwrap();
+    let out = firewatch()
+        .arg("perimeter")
+        .arg("--swarm")
+        .arg(fleet.local_addr().unwrap().to_string())
+        .arg("--key")
+        .arg(&key)
+        .args(["--update", "1000"])
+        .arg(example())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Rings of 28, 10 and 12 vertices: one chunk each.
+    assert!(
+        stdout.contains("perimeter update 1000: 3 chunks, 50 vertices in 2 polygons"),
+        "{stdout}"
+    );
+    let mut buf = [0u8; 2048];
+    let datagrams: Vec<Vec<u8>> = (0..3)
+        .map(|_| {
+            let (n, _) = fleet.recv_from(&mut buf).expect("a chunk arrives");
+            buf[..n].to_vec()
+        })
+        .collect();
+
+    let mut drone = endpoint();
+    let mut got = Vec::new();
+    for d in &datagrams {
+        got.extend(drone.receive(d, now()));
+    }
+    let got = perimeters(got);
+    assert_eq!(got.len(), 1, "{:?}", drone.counters());
+    let file = perimeter::load(&example()).unwrap();
+    assert_eq!(got[0].0, 1000);
+    assert_eq!(e7(&got[0].1), e7(&file));
+    let c = drone.counters();
+    assert_eq!((c.perimeter.chunks, c.perimeter.accepted), (3, 1), "{c:?}");
+
+    // Now the bad ones, each from a second operator (system 200).
+    let fire = perimeter::load(&example()).unwrap();
+    let mut signer = Signer::new(Key::new(KEY), 200);
+    // Unsigned.
+    let newer = to_chunks(2000, &fire).unwrap();
+    let mut unsigned = Vec::new();
+    let h = MavHeader {
+        system_id: 200,
+        component_id: 190,
+        sequence: 0,
+    };
+    mavlink::write_versioned_msg(
+        &mut unsigned,
+        MavlinkVersion::V2,
+        h,
+        &SwarmMessage::FW_PERIMETER(newer[0].clone()),
+    )
+    .unwrap();
+    // Tampered: a latitude byte changed after signing.
+    let mut tampered = signed(&mut signer, &newer[..1]).remove(0);
+    tampered[20] ^= 0x01;
+    // An older update than the one applied, signed right.
+    let older = signed(&mut signer, &to_chunks(999, &fire).unwrap());
+    // A malformed chunk, signed right: its index is past its count.
+    let malformed = signed(
+        &mut signer,
+        &[FW_PERIMETER_DATA {
+            chunk: 5,
+            ..newer[1]
+        }],
+    );
+    let mut sent = vec![unsigned, tampered];
+    sent.extend(older);
+    sent.extend(malformed);
+    for d in &sent {
+        fleet.send_to(d, fleet.local_addr().unwrap()).unwrap();
+    }
+    for _ in &sent {
+        let (n, _) = fleet.recv_from(&mut buf).unwrap();
+        let items = drone.receive(&buf[..n], now());
+        assert!(perimeters(items).is_empty());
+    }
+    let c = drone.counters();
+    assert_eq!(c.verify.unsigned, 1, "{c:?}");
+    assert_eq!(c.verify.bad_signature + c.deframe.bad_crc, 1, "{c:?}");
+    assert_eq!(c.perimeter.stale, 3, "{c:?}");
+    assert_eq!(c.perimeter.malformed, 1, "{c:?}");
+    assert_eq!(c.perimeter.accepted, 1, "{c:?}");
+    assert_eq!(c.rejected(), 6, "{c:?}");
+    assert_eq!(c.verify.accepted, c.accepted_accounted(), "{c:?}");
+
+    // The newer update, signed right, still goes through.
+    let mut got = Vec::new();
+    for d in signed(&mut signer, &newer) {
+        got.extend(drone.receive(&d, now()));
+    }
+    let got = perimeters(got);
+    assert_eq!(got.len(), 1);
+    assert_eq!(got[0].0, 2000);
+    assert_eq!(e7(&got[0].1), e7(&file));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_missing_or_malformed_perimeter_exits_2_naming_it() {
+    let dir = scratch("perimeter-push-bad");
+    let key = key_file(&dir);
+    // Nothing listens there: the command must stop before sending.
+    let swarm = "127.0.0.1:9";
+    let bow_tie = dir.join("bow-tie.geojson");
+    std::fs::write(
+        &bow_tie,
+        r#"{"type":"FeatureCollection","features":[
+          {"type":"Feature","properties":{},"geometry":{"type":"Polygon","coordinates":[[[-111.7,35.1],[-111.6,35.1],[-111.6,35.2],[-111.7,35.1]]]}},
+          {"type":"Feature","properties":{},"geometry":{"type":"Polygon","coordinates":[[[-111.6,35.1],[-111.5,35.2],[-111.5,35.1],[-111.6,35.2],[-111.6,35.1]]]}}]}"#,
+    )
+    .unwrap();
+    let not_json = dir.join("not-json.geojson");
+    std::fs::write(&not_json, "{\"type\": [").unwrap();
+    let cases = [
+        (
+            dir.join("missing.geojson"),
+            "missing.geojson: cannot read the fire perimeter",
+        ),
+        (
+            bow_tie,
+            "bow-tie.geojson: feature 1: not a valid polygon: exterior ring has a self-intersection",
+        ),
+        (not_json, "not-json.geojson:1:10: the fire perimeter is not JSON"),
+    ];
+    for (file, want) in cases {
+        let out = firewatch()
+            .args(["perimeter", "--swarm", swarm, "--key"])
+            .arg(&key)
+            .arg(&file)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{}: {err}", file.display());
+        assert!(err.contains(want), "gave: {err}\nwant: {want}");
+        assert!(out.stdout.is_empty(), "nothing sent");
+    }
+    // A bad key file is a usage error too.
+    let out = firewatch()
+        .args(["perimeter", "--swarm", swarm, "--key"])
+        .arg(dir.join("no.key"))
+        .arg(example())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--key"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
