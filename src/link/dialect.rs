@@ -14,7 +14,7 @@
 //! | 44007 | [`FW_ASSIGN_ACK_DATA`] | follower -> leader |
 //! | 44008 | [`FW_STATUS_DATA`] | every companion -> everyone, ~1 Hz |
 //! | 44009 | [`FW_ROSTER_DATA`] | leader -> its members |
-//! | 44010 | [`FW_PERIMETER_DATA`] | perimeter publisher (runner, operator) -> everyone, in chunks |
+//! | 44010 | [`FW_PERIMETER_DATA`] | perimeter publisher (any system, e.g. an operator's ground station) -> everyone, in chunks |
 //!
 //! Only the swarm messages are generated here (a second copy of
 //! ardupilotmega and common would double the crate's compile time); the

@@ -9,8 +9,8 @@
 //! of a newer epoch makes its sender the leader of its coalition
 //! ([`SwarmIds::succeed`]).
 //!
-//! FW_PERIMETER chunks may come from any system id (the runner, an
-//! operator's ground station): they are not checked against the fleet's
+//! FW_PERIMETER chunks may come from any system id (an operator's ground
+//! station, any other publisher): they are not checked against the fleet's
 //! shape. The endpoint's [`Reassembler`] puts each update together and
 //! hands the drone the perimeter once every chunk of it has arrived
 //! ([`SwarmIn::Perimeter`]); what it refuses is counted in
