@@ -392,6 +392,13 @@ pub fn assert_fleet_sends(item: &SwarmIn) {
                     .iter()
                     .all(|m| m.follower < FOLLOWERS as usize && m.sector < sectors)
         }
+        SwarmIn::Perimeter { perimeter, .. } => {
+            use geo::CoordsIter;
+            !perimeter.0.is_empty()
+                && perimeter
+                    .coords_iter()
+                    .all(|c| c.x.abs() <= 180.0 && c.y.abs() <= 90.0)
+        }
     };
     assert!(
         ok,
@@ -538,6 +545,13 @@ fn fold(msg: &mut SwarmMessage) {
             m.count %= 17;
             m.members.iter_mut().for_each(|v| *v %= 8);
             m.sectors.iter_mut().for_each(s);
+        }
+        SwarmMessage::FW_PERIMETER(m) => {
+            m.chunk_count %= 4;
+            m.chunk %= 5;
+            m.vertex_count %= 32;
+            m.polygon %= 2;
+            m.ring %= 2;
         }
     }
 }
