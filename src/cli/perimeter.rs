@@ -9,19 +9,12 @@ use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
 use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 
+use super::CliError;
+use crate::link::perimeter::{Frames, PublishError, Publisher};
+use crate::link::signing::{Key, Timestamp};
+use crate::model::perimeter;
 use anyhow::Context;
 use geo::MultiPolygon;
-use mavlink::MavHeader;
-
-use super::CliError;
-use crate::link::dialect::SwarmMessage;
-use crate::link::perimeter::{to_chunks, ChunkError, Reassembler, Refused};
-use crate::link::signing::{Key, SignError, Signer, Timestamp};
-use crate::model::perimeter;
-
-/// MAV_COMP_ID_MISSIONPLANNER: the component the operator's frames come
-/// from.
-pub const GROUND_STATION_COMPONENT: u8 = 190;
 
 /// Arguments of `firewatch perimeter`.
 #[derive(Debug, clap::Args)]
@@ -46,46 +39,9 @@ pub struct PerimeterArgs {
     system_id: u8,
 }
 
-/// Why a perimeter cannot be made into frames.
-#[derive(Debug, thiserror::Error)]
-pub enum PushError {
-    /// The perimeter does not fit FW_PERIMETER.
-    #[error("{}: {source}", path.display())]
-    Chunk {
-        /// The file.
-        path: PathBuf,
-        /// Why.
-        source: ChunkError,
-    },
-    /// The drones would refuse what was read (degE7 rounding made a
-    /// polygon invalid).
-    #[error("{}: the drones would refuse it: {source}", path.display())]
-    Refused {
-        /// The file.
-        path: PathBuf,
-        /// Their reason.
-        source: Refused,
-    },
-    /// A frame could not be signed.
-    #[error("cannot sign: {0}")]
-    Sign(#[from] SignError),
-    /// System id 0 is nobody.
-    #[error("--system-id 0: system ids are 1..=255")]
-    NoSystem,
-}
-
-/// What [`frames`] made.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Frames {
-    /// One signed MAVLink 2 frame per chunk, in chunk order.
-    pub frames: Vec<Vec<u8>>,
-    /// Vertices sent (closing vertices not counted).
-    pub vertices: usize,
-}
-
-/// The signed FW_PERIMETER frames of update `update` of `perimeter` (read
-/// from `path`, which names it in errors), from system `system_id`,
-/// stamped from `now` on; checked first by a reassembler as a drone's.
+/// The signed FW_PERIMETER frames of update `update` of `perimeter`
+/// (read from `path`, which names it in errors), from system
+/// `system_id`, stamped from `now` on.
 pub fn frames(
     path: &Path,
     update: u32,
@@ -93,38 +49,14 @@ pub fn frames(
     key: Key,
     system_id: u8,
     now: Timestamp,
-) -> Result<Frames, PushError> {
-    if system_id == 0 {
-        return Err(PushError::NoSystem);
-    }
-    let chunks = to_chunks(update, perimeter).map_err(|source| PushError::Chunk {
-        path: path.to_owned(),
-        source,
-    })?;
-    let mut check = Reassembler::new();
-    for c in &chunks {
-        check
-            .push(system_id, c)
-            .map_err(|source| PushError::Refused {
-                path: path.to_owned(),
-                source,
-            })?;
-    }
-    // Link id: the system id, as the companions sign.
-    let mut signer = Signer::new(key, system_id);
-    let mut out = Vec::with_capacity(chunks.len());
-    for (seq, c) in chunks.iter().enumerate() {
-        let header = MavHeader {
-            system_id: system_id as _,
-            component_id: GROUND_STATION_COMPONENT as _,
-            sequence: seq as u8,
-        };
-        out.push(signer.sign(header, &SwarmMessage::FW_PERIMETER(c.clone()), now)?);
-    }
-    Ok(Frames {
-        frames: out,
-        vertices: chunks.iter().map(|c| c.vertex_count as usize).sum(),
-    })
+) -> Result<Frames, CliError> {
+    let bad = |e: PublishError| match e {
+        PublishError::Sign(_) => CliError::Other(e.into()),
+        PublishError::NoSystem => CliError::Usage(format!("--system-id {system_id}: {e}")),
+        e => CliError::Usage(format!("{}: {e}", path.display())),
+    };
+    let mut publisher = Publisher::new(key, system_id).map_err(bad)?;
+    publisher.frames(update, perimeter, now).map_err(bad)
 }
 
 fn endpoint(s: &str) -> Result<SocketAddr, CliError> {
@@ -158,11 +90,7 @@ pub(super) fn run(a: PerimeterArgs) -> Result<(), CliError> {
         key,
         a.system_id,
         Timestamp::from_system_time(now),
-    )
-    .map_err(|e| match e {
-        PushError::Sign(_) => CliError::Other(e.into()),
-        e => CliError::Usage(e.to_string()),
-    })?;
+    )?;
     let bind: SocketAddr = if to.is_ipv4() {
         ([0, 0, 0, 0], 0).into()
     } else {
@@ -187,6 +115,8 @@ pub(super) fn run(a: PerimeterArgs) -> Result<(), CliError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::link::dialect::SwarmMessage;
+    use crate::link::perimeter::GROUND_STATION_COMPONENT;
     use crate::link::signing::Verifier;
     use crate::link::Deframer;
 
@@ -213,7 +143,7 @@ mod tests {
             && matches!(m, SwarmMessage::FW_PERIMETER(c) if c.update == 42)));
         assert!(matches!(
             frames(path, 42, &fire, key, 0, now),
-            Err(PushError::NoSystem)
+            Err(CliError::Usage(m)) if m.contains("--system-id 0")
         ));
     }
 

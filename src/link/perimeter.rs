@@ -48,6 +48,9 @@ use geo::{Coord, LineString, MultiPolygon, Polygon, Validation};
 
 use super::dialect::FW_PERIMETER_DATA;
 
+pub mod publish;
+pub use publish::{Frames, PublishError, Publisher, GROUND_STATION_COMPONENT};
+
 /// Vertices one FW_PERIMETER carries: 4 (update) + 2 x 30 x 4 (lat, lon)
 /// + 2 (total) + 5 one-byte fields = 251 bytes of payload.
 pub const CHUNK_VERTICES: usize = 30;
