@@ -50,6 +50,7 @@ mod progress;
 mod properties;
 mod reboot;
 mod relief;
+mod replan;
 mod return_band;
 mod roster;
 mod run_mission;

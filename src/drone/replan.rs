@@ -116,7 +116,10 @@ impl Drone {
     fn fly_moved(&mut self, moved: &[usize]) {
         match self.role {
             Role::Leader(_) => {
-                let mine = self.coalition.as_ref().is_some_and(|c| moved.contains(&c.id));
+                let mine = self
+                    .coalition
+                    .as_ref()
+                    .is_some_and(|c| moved.contains(&c.id));
                 if mine && self.airborne && self.phase != Phase::Returning {
                     self.intents.extend(self.station_intent());
                 }
@@ -163,7 +166,13 @@ mod tests {
 
     /// The fire of the mission moved by `by` metres.
     fn moved_fire(inst: &Instance, by: Vec2) -> FireZone {
-        let ring: Vec<Vec2> = inst.scenario.fire.vertices().iter().map(|v| *v + by).collect();
+        let ring: Vec<Vec2> = inst
+            .scenario
+            .fire
+            .vertices()
+            .iter()
+            .map(|v| *v + by)
+            .collect();
         FireZone::from_ring(&ring)
     }
 
@@ -192,7 +201,12 @@ mod tests {
         let fire = fire_leaving(&inst, 0);
         let r = d.handle_perimeter(7, &fire).expect("a newer update");
         assert!(r.moved.contains(&0), "{r:?}");
-        assert!(r.overlaps.iter().all(|o| *o >= inst.placement.target - 1e-9), "{r:?}");
+        assert!(
+            r.overlaps
+                .iter()
+                .all(|o| *o >= inst.placement.target - 1e-9),
+            "{r:?}"
+        );
         let point = d.coalitions[0].sectors[1].pos;
         assert_ne!(point, inst.coalitions[0].sectors[1].pos);
         let a = d.station.unwrap();
@@ -244,7 +258,9 @@ mod tests {
         assert_ne!(centre, inst.coalitions[0].centre);
         let (lat, lon) = d.origin.to_wgs84(centre);
         match d.poll_intent() {
-            Some(Intent::Loiter { lat: la, lon: lo, .. }) => assert_eq!((la, lo), (lat, lon)),
+            Some(Intent::Loiter {
+                lat: la, lon: lo, ..
+            }) => assert_eq!((la, lo), (lat, lon)),
             other => panic!("{other:?}"),
         }
     }

@@ -4,9 +4,11 @@
 //! processes of their own with [`processes`]), all speaking real MAVLink
 //! over loopback sockets, in simulated time; the runner watches the
 //! companions' reports and writes what was flown ([`report`]), with the
-//! coverage of every place over time ([`coverage`]).
+//! coverage of every place over time ([`coverage`]), and the fire as it
+//! grows, published to the fleet in perimeter updates ([`fire`]).
 
 pub mod coverage;
+pub mod fire;
 pub mod observe;
 pub mod processes;
 pub mod progress;

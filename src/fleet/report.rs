@@ -375,6 +375,28 @@ impl Tracker {
                 flown_m: self.flown_m.get(&id).copied().unwrap_or(0.0),
                 battery_pct: s.battery_pct,
                 battery_s: s.battery_s,
+                station: s.station,
+            })
+            .collect()
+    }
+
+    /// Each coalition zone (centre, radius) as its leader (or successor)
+    /// last reported its station; the placed zone before it did.
+    pub fn zones(&self, inst: &Instance) -> Vec<(Vec2, f64)> {
+        inst.coalitions
+            .iter()
+            .map(|co| {
+                let reported = self.last.values().find_map(|s| {
+                    let leads =
+                        matches!(s.role, Role::Leader(k) if k == co.id) || s.leads == Some(co.id);
+                    match (leads, s.leads, s.station) {
+                        // A successor reports its own sector point; its
+                        // zone is the coalition's.
+                        (true, None, Some((x, y))) => Some(Vec2::new(x, y)),
+                        _ => None,
+                    }
+                });
+                (reported.unwrap_or(co.centre), co.radius_m)
             })
             .collect()
     }
@@ -414,6 +436,9 @@ pub struct DroneReport {
     pub battery_pct: Option<f64>,
     /// Flight time left on the battery, seconds (followers).
     pub battery_s: Option<f64>,
+    /// The station it last reported, local metres: a leader's zone
+    /// centre, a member's sector point.
+    pub station: Option<(f64, f64)>,
 }
 
 /// What `firewatch run` reports.
@@ -479,6 +504,10 @@ pub struct RunReport {
     pub separation: crate::model::separation::SeparationReport,
     /// Every drone.
     pub drones: Vec<DroneReport>,
+    /// The perimeter updates published while the fire grew, with the
+    /// fire's area and each zone's overlap (none for a fire that stands
+    /// still).
+    pub perimeters: Vec<crate::fleet::fire::PerimeterRecord>,
     /// Tracks by system id, local metres (in the GeoJSON, not the JSON).
     #[serde(skip)]
     pub tracks: BTreeMap<u8, Vec<Vec2>>,

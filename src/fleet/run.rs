@@ -178,11 +178,20 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
     let (status_tx, mut status_rx) = mpsc::channel::<(u8, Status)>(4096);
     let mut companions = Vec::new();
     let mut children = Vec::new();
+    // The children read the fleet key from a file, as on a drone, and an
+    // operator signs what it pushes to the fleet with it (`firewatch
+    // perimeter --swarm ENDPOINT --key OUT/fleet.key`).
     let key_file = opts.out.join("fleet.key");
-    if opts.processes.is_some() {
-        // The children read the fleet key from a file, as on a drone.
-        std::fs::write(&key_file, key.to_hex()).map_err(io("write fleet.key"))?;
-    }
+    std::fs::write(&key_file, key.to_hex()).map_err(io("write fleet.key"))?;
+    let swarm_file = opts.out.join("swarm.endpoint");
+    std::fs::write(&swarm_file, format!("udpout:{radio_addr}\n"))
+        .map_err(io("write swarm.endpoint"))?;
+    tracing::info!(swarm = %radio_addr, key = %key_file.display(), "swarm medium");
+    // The fire as it grows, published to the fleet on the medium.
+    let mut fire = super::fire::Growing::new(mission, inst.scenario.fire.clone(), key.clone());
+    let fire_sock = UdpSocket::bind((loopback, 0))
+        .await
+        .map_err(io("bind the perimeter socket"))?;
     // Emulated vehicles by instance, and the mission's real endpoints.
     let mut endpoints: BTreeMap<usize, String> = cfg
         .vehicles
@@ -301,6 +310,20 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
             _ = tick.tick() => {
                 let now = clock.now();
                 tracker.tick(now);
+                if let Some(f) = fire.as_mut().filter(|f| now >= f.next_s) {
+                    let stamp = crate::link::signing::Timestamp::from_system_time(std::time::SystemTime::now());
+                    match f.publish(now, &inst.scenario.origin, stamp, &tracker.zones(&inst)) {
+                        Ok(frames) => {
+                            for frame in frames {
+                                fire_sock
+                                    .send_to(&frame, radio_addr)
+                                    .await
+                                    .map_err(io("send a perimeter update"))?;
+                            }
+                        }
+                        Err(e) => tracing::warn!(error = %e, t = now, "perimeter update not published"),
+                    }
+                }
                 publish(&tracker, now);
                 // Full now, for a while, past the last injected fault, and
                 // every coalition's leader on station for at least a lap.
@@ -386,6 +409,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
         ),
         separation: separation.report(),
         drones,
+        perimeters: fire.map(|f| f.records).unwrap_or_default(),
         tracks: tracker.tracks.clone(),
     };
     let inst = Arc::try_unwrap(inst).unwrap_or_else(|a| (*a).clone());

@@ -201,8 +201,13 @@ impl Companion {
                     }
                 }
                 SwarmIn::Roster { from, roster } => self.drone.handle_roster(from, &roster, t),
-                // wired by the drone's re-placement
-                SwarmIn::Perimeter { .. } => {}
+                // A new fire: the zones below the overlap move
+                // (src/drone/replan.rs).
+                SwarmIn::Perimeter { update, perimeter } => {
+                    let origin = &self.instance.scenario.origin;
+                    let fire = crate::model::FireZone::from_perimeter(&perimeter, origin);
+                    self.drone.handle_perimeter(update, &fire);
+                }
             }
         }
         self.step(now);

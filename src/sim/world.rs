@@ -30,6 +30,7 @@ use crate::emulator::arduplane::ArduPlane;
 use crate::emulator::boot::{Boot, Family};
 use crate::emulator::px4::Px4;
 use crate::emulator::{Link, Vehicle, VehicleFault};
+use crate::fleet::fire::Growing;
 use crate::fleet::observe::SwarmObserver;
 use crate::fleet::report::Tracker;
 use crate::link::signing::Timestamp;
@@ -38,7 +39,7 @@ use crate::link::Deframer;
 use crate::medium::{LinkModel, Medium};
 use crate::model::fault::FaultKind;
 use crate::model::separation::{Fix, Separation};
-use crate::model::{Mission, Scenario};
+use crate::model::{Mission, Scenario, Vec2};
 use crate::onboard::{Companion, Config, Outgoing};
 
 /// How often the runner's tracker ticks and the end is decided, simulated s.
@@ -46,6 +47,10 @@ pub const TICK_S: f64 = 0.2;
 
 /// The medium node of the flood's sender (no drone has system id 0).
 const FLOOD_NODE: usize = 0;
+
+/// The medium node of the perimeter updates' sender (past every system id;
+/// with no position, every drone hears it).
+const MAPPING_NODE: usize = 256;
 
 /// Replayed frames are at least this old, simulated seconds.
 const REPLAY_AGE_S: f64 = 5.0;
@@ -131,6 +136,8 @@ pub struct World {
     /// Places neither orbited nor flown to at the last tick, and since
     /// when.
     pub(super) empty_since: std::collections::BTreeMap<(usize, usize), f64>,
+    /// The fire as it grows, and its perimeter updates (`[fire.spread]`).
+    pub(super) fire: Option<Growing>,
 }
 
 /// The scenario of run seed `seed`: the mission's seed plus it, as
@@ -225,12 +232,18 @@ impl World {
                 buf: Vec::with_capacity(300),
             });
         }
+        let fire = Growing::new(
+            mission,
+            inst.scenario.fire.clone(),
+            crate::fleet::run::run_key(mission.mission.seed),
+        );
         let mut faults: Vec<SimFault> = faults.to_vec();
         faults.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
         let last_fault_s = faults.iter().map(|f| f.at_s).fold(0.0, f64::max);
         let live: Vec<usize> = (0..inst.followers().len()).collect();
         let target = super::invariants::fillable(&inst, &live);
         Ok(World {
+            fire,
             live,
             target,
             enough_since: None,
@@ -285,6 +298,9 @@ impl World {
         if let Some(m) = self.medium.poll_timeout() {
             t = t.min(m.secs());
         }
+        if let Some(f) = &self.fire {
+            t = t.min(f.next_s);
+        }
         let mut drones = f64::INFINITY;
         for d in &self.drones {
             if d.vehicle.alive() {
@@ -322,6 +338,9 @@ impl World {
                     self.flush(i, now);
                 }
             }
+        }
+        if self.fire.as_ref().is_some_and(|f| now >= f.next_s) {
+            self.publish_perimeter(now);
         }
         let t = Time::from_secs(now);
         while let Some(d) = self.medium.poll_deliver(t) {
@@ -428,6 +447,56 @@ impl World {
             SimFaultKind::Flood { frames } => self.flood(frames, now),
             SimFaultKind::Duplicate(_) | SimFaultKind::Reorder(_) => {}
         }
+    }
+
+    /// The perimeter update due now, on the air from the mapping node.
+    fn publish_perimeter(&mut self, now: f64) {
+        let zones = self.zones();
+        let Some(fire) = self.fire.as_mut() else {
+            return;
+        };
+        let stamp = Timestamp::from_units(stamp_base().units() + (now * 1e5) as u64);
+        let frames = match fire.publish(now, &self.inst.scenario.origin, stamp, &zones) {
+            Ok(f) => f,
+            Err(e) => {
+                tracing::warn!(error = %e, t = now, "perimeter update not published");
+                return;
+            }
+        };
+        let t = Time::from_secs(now);
+        for bytes in frames {
+            let bytes = Rc::new(bytes);
+            if self.recent.len() == 256 {
+                self.recent.pop_front();
+            }
+            self.recent.push_back((now, bytes.clone()));
+            let len = bytes.len();
+            let d = Datagram {
+                bytes,
+                flood: false,
+            };
+            self.medium.send(MAPPING_NODE, d, len, t);
+        }
+    }
+
+    /// Each coalition zone (centre, radius) as its leader holds it: the
+    /// leader's companion, a successor's, or else any running drone's
+    /// view (every drone computes the same zones).
+    fn zones(&self) -> Vec<(Vec2, f64)> {
+        let running = || self.drones.iter().filter_map(|d| d.companion.as_ref());
+        (0..self.inst.coalitions.len())
+            .map(|k| {
+                let leading = running().find_map(|c| {
+                    c.drone()
+                        .coalition()
+                        .filter(|co| co.id == k && c.drone().is_leading())
+                });
+                let co = leading
+                    .or_else(|| running().find_map(|c| c.drone().coalitions().get(k)))
+                    .unwrap_or(&self.inst.coalitions[k]);
+                (co.centre, co.radius_m)
+            })
+            .collect()
     }
 
     /// Forged (a genuine frame with another signature), replayed (a genuine
