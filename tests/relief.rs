@@ -79,3 +79,33 @@ fn a_relieved_follower_gets_a_new_battery_and_holds_a_sector_again() {
     }
     assert!(!again.is_empty(), "{handovers:?}");
 }
+
+/// Too few spares for the watch (18 followers for 9 places, fewer of them
+/// eligible, on 700 to 1,000 s batteries and no battery swap): the places
+/// go empty, and the report says why each gap began.
+#[test]
+fn a_watch_short_of_spares_has_gaps_and_says_why_each_began() {
+    let mut m = watch("");
+    m.followers.count = 18;
+    let o = simulate(&m, 0, &[], default_limit_s(&m)).unwrap();
+    let r = serde_json::to_value(&o.report).unwrap();
+    println!("{}", o.report.summary());
+    let gaps = r["coverage"]["gaps"].as_array().unwrap();
+    assert!(!gaps.is_empty(), "{}", r["coverage"]);
+    let from = f(&r["coverage"], "from_s");
+    for g in gaps {
+        println!("{g}");
+        // Every gap after the first full coverage began for a reason the
+        // fleet showed, with the spares counted.
+        if f(g, "from_s") > from {
+            assert!(g["why"].is_string(), "{g}");
+            assert!(g["spares"].is_u64(), "{g}");
+        }
+    }
+    // Short of spares, some gap began with none on hand or none yet found.
+    assert!(
+        gaps.iter()
+            .any(|g| g["why"] == "no_spare" || g["why"] == "not_yet_recruited"),
+        "{gaps:?}"
+    );
+}

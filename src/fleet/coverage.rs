@@ -16,6 +16,29 @@ struct PlaceLine {
     held_since: Option<f64>,
     /// The intervals it was held, `[from, to)`, simulated seconds.
     held: Vec<(f64, f64)>,
+    /// Why it went empty at the end of each interval, and the spares then.
+    causes: Vec<(f64, GapCause, usize)>,
+}
+
+/// Why a place went empty, as the runner saw the fleet at that moment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GapCause {
+    /// Its member failed or fell silent (autopilot lost, vehicle down,
+    /// companion dead).
+    MemberLost,
+    /// Its member flew to its zone's moved sector point (a perimeter
+    /// update moved the zone).
+    ZoneMoved,
+    /// Its member left (home on its battery, relieved, replaced) while
+    /// another follower was still flying to the place: the relief was late.
+    ReliefLate,
+    /// Its member left and nobody was flying to the place, with eligible
+    /// spares on hand: a recruitment round had yet to find one.
+    NotYetRecruited,
+    /// Its member left and nobody was flying to the place, with no
+    /// eligible spare on hand (all flying, landed or recharging).
+    NoSpare,
 }
 
 /// The places' timelines.
@@ -41,6 +64,10 @@ pub struct Gap {
     pub to_s: f64,
     /// False when the place was still empty at the end.
     pub closed: bool,
+    /// Why it went empty (none: it was not held when full coverage began).
+    pub why: Option<GapCause>,
+    /// Eligible followers waiting to be recruited when it went empty.
+    pub spares: Option<usize>,
 }
 
 impl Gap {
@@ -93,8 +120,14 @@ impl Timeline {
     }
 
     /// At simulated time `t` (not before the last), the places in `held`
-    /// are held, the others not.
-    pub fn update(&mut self, t: f64, held: &[(usize, usize)]) {
+    /// are held, the others not; `why` says why a place that was held went
+    /// empty, and how many spares there were.
+    pub fn update(
+        &mut self,
+        t: f64,
+        held: &[(usize, usize)],
+        why: impl Fn((usize, usize)) -> (GapCause, usize),
+    ) {
         self.now = self.now.max(t);
         let now = self.now;
         let mut all = !self.places.is_empty();
@@ -107,6 +140,8 @@ impl Timeline {
                     line.held_since = None;
                     if now > from {
                         line.held.push((from, now));
+                        let (cause, spares) = why(*place);
+                        line.causes.push((now, cause, spares));
                     }
                 }
                 _ => {}
@@ -143,30 +178,42 @@ impl Timeline {
             // Clip to [from, end]; the gaps are what is left.
             let mut secs = 0.0;
             let mut cursor = from;
+            let cause = |t: f64| {
+                line.causes
+                    .iter()
+                    .find(|c| c.0 == t)
+                    .map_or((None, None), |c| (Some(c.1), Some(c.2)))
+            };
             for &(a, b) in &held {
                 let (a, b) = (a.max(from), b.min(end));
                 if b <= a {
                     continue;
                 }
                 if a > cursor {
+                    let (why, spares) = cause(cursor);
                     out.gaps.push(Gap {
                         coalition,
                         sector,
                         from_s: cursor,
                         to_s: a,
                         closed: true,
+                        why,
+                        spares,
                     });
                 }
                 secs += b - a;
                 cursor = b;
             }
             if cursor < end {
+                let (why, spares) = cause(cursor);
                 out.gaps.push(Gap {
                     coalition,
                     sector,
                     from_s: cursor,
                     to_s: end,
                     closed: false,
+                    why,
+                    spares,
                 });
             }
             let time_weighted = if span > 0.0 { secs / span } else { 1.0 };
@@ -197,7 +244,7 @@ mod tests {
     #[test]
     fn never_full_reports_nothing_held() {
         let mut t = Timeline::new(PLACES.to_vec());
-        t.update(10.0, &[(0, 0), (0, 1)]);
+        t.update(10.0, &[(0, 0), (0, 1)], |_| (GapCause::MemberLost, 1));
         let r = t.report(100.0, vec![]);
         assert_eq!(r.from_s, None);
         assert_eq!(r.time_weighted, 0.0);
@@ -207,11 +254,14 @@ mod tests {
     #[test]
     fn a_gap_after_full_coverage_is_weighted_and_listed() {
         let mut t = Timeline::new(PLACES.to_vec());
-        t.update(5.0, &[(0, 0)]);
-        t.update(10.0, &PLACES);
+        t.update(5.0, &[(0, 0)], |_| (GapCause::MemberLost, 1));
+        t.update(10.0, &PLACES, |_| (GapCause::MemberLost, 1));
         // (0, 1) empty from 40 s to 70 s; the report ends at 110 s.
-        t.update(40.0, &[(0, 0), (1, 0)]);
-        t.update(70.0, &PLACES);
+        t.update(40.0, &[(0, 0), (1, 0)], |p| {
+            assert_eq!(p, (0, 1), "only the place that went empty is asked");
+            (GapCause::ReliefLate, 2)
+        });
+        t.update(70.0, &PLACES, |_| (GapCause::MemberLost, 1));
         let r = t.report(110.0, vec![]);
         assert_eq!(r.from_s, Some(10.0));
         assert_eq!(r.gaps.len(), 1);
@@ -220,6 +270,7 @@ mod tests {
             (g.coalition, g.sector, g.from_s, g.to_s, g.closed),
             (0, 1, 40.0, 70.0, true)
         );
+        assert_eq!((g.why, g.spares), (Some(GapCause::ReliefLate), Some(2)));
         assert_eq!(r.longest_gap_s, 30.0);
         // 100 s from the first full coverage: (0, 1) held 70 s of them.
         assert!((r.places[1].time_weighted - 0.7).abs() < 1e-12);
@@ -229,8 +280,8 @@ mod tests {
     #[test]
     fn a_place_empty_at_the_end_has_an_open_gap_to_the_end() {
         let mut t = Timeline::new(PLACES.to_vec());
-        t.update(0.0, &PLACES);
-        t.update(50.0, &[(0, 0), (0, 1)]);
+        t.update(0.0, &PLACES, |_| (GapCause::MemberLost, 1));
+        t.update(50.0, &[(0, 0), (0, 1)], |_| (GapCause::MemberLost, 1));
         let r = t.report(80.0, vec![]);
         assert_eq!(r.gaps.len(), 1);
         assert_eq!((r.gaps[0].from_s, r.gaps[0].to_s), (50.0, 80.0));
@@ -243,7 +294,7 @@ mod tests {
         // One follower leaves a place at the instant another orbits it.
         let mut t = Timeline::new(PLACES.to_vec());
         for k in 0..100 {
-            t.update(k as f64, &PLACES);
+            t.update(k as f64, &PLACES, |_| (GapCause::MemberLost, 1));
         }
         let r = t.report(100.0, vec![]);
         assert!(r.gaps.is_empty(), "{r:?}");

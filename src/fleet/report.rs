@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use super::coverage::{CoverageReport, Timeline};
+use super::coverage::{CoverageReport, GapCause, Timeline};
 use super::radio::RadioStats;
 use crate::coalition::assignment::Assigned;
 use crate::coalition::Instance;
@@ -52,6 +52,9 @@ pub struct Tracker {
     holders: BTreeMap<(usize, usize), Vec<u8>>,
     /// Every handover: a place's follower left it while another orbited it.
     pub handovers: Vec<Handover>,
+    /// `eligible[j][k]`: follower `j` meets coalition `k`'s needs and
+    /// reaches it for a stint, by the fire report.
+    eligible: Vec<Vec<bool>>,
 }
 
 /// A place handed from one follower to another with no gap: the one that
@@ -99,6 +102,13 @@ impl Tracker {
                     .map(|p| (p.coalition, p.sector))
                     .collect(),
             ),
+            eligible: (0..inst.followers().len())
+                .map(|j| {
+                    (0..inst.coalitions.len())
+                        .map(|k| inst.eligible(j, k))
+                        .collect()
+                })
+                .collect(),
             ..Default::default()
         }
     }
@@ -155,7 +165,9 @@ impl Tracker {
         let flown = self.flown();
         let c = self.fraction(flown.len());
         let held: Vec<(usize, usize)> = flown.iter().map(|a| (a.coalition, a.sector)).collect();
-        self.timeline.update(self.now, &held);
+        let mut timeline = std::mem::take(&mut self.timeline);
+        timeline.update(self.now, &held, |p| self.gap_cause(p));
+        self.timeline = timeline;
         self.note_handovers();
         if self.coverage.last().is_none_or(|(_, f)| *f != c) {
             self.coverage.push((self.now, c));
@@ -176,6 +188,58 @@ impl Tracker {
         } else {
             self.led_since = None;
         }
+    }
+
+    /// Why place `p` (coalition, sector) went empty now, from the last
+    /// statuses and the followers that orbited it at the last tick, and
+    /// the spares (followers negotiating, freshly reported, that the fire
+    /// report makes eligible for the coalition).
+    fn gap_cause(&self, (k, s): (usize, usize)) -> (GapCause, usize) {
+        let fresh = |id: &u8| {
+            self.seen
+                .get(id)
+                .is_some_and(|t| self.now - t <= STATUS_STALE_S)
+        };
+        let followers = || {
+            self.last
+                .iter()
+                .filter(|(id, st)| fresh(id) && matches!(st.role, Role::Follower(_)))
+        };
+        let eligible = |r: Role| match r {
+            Role::Follower(j) => self.eligible.get(j).and_then(|e| e.get(k)) == Some(&true),
+            Role::Leader(_) => false,
+        };
+        let spares = followers()
+            .filter(|(_, st)| st.phase == Phase::Negotiating && eligible(st.role))
+            .count();
+        let at = |st: &Status| st.coalition == Some(k) && st.sector == Some(s);
+        let before = self.holders.get(&(k, s)).cloned().unwrap_or_default();
+        let lost = before.iter().any(|id| {
+            !fresh(id)
+                || self
+                    .last
+                    .get(id)
+                    .is_some_and(|st| st.phase == Phase::Failed)
+        });
+        let moved = before.iter().any(|id| {
+            self.last
+                .get(id)
+                .is_some_and(|st| st.phase == Phase::Transit && at(st))
+        });
+        let coming = followers()
+            .any(|(id, st)| !before.contains(id) && st.phase == Phase::Transit && at(st));
+        let cause = if lost {
+            GapCause::MemberLost
+        } else if moved {
+            GapCause::ZoneMoved
+        } else if coming {
+            GapCause::ReliefLate
+        } else if spares > 0 {
+            GapCause::NotYetRecruited
+        } else {
+            GapCause::NoSpare
+        };
+        (cause, spares)
     }
 
     /// The places' orbiting followers now against the last tick's: a
@@ -559,6 +623,22 @@ impl RunReport {
                 self.coverage.longest_gap_s,
                 self.handovers.len()
             );
+            let mut causes: BTreeMap<&str, usize> = BTreeMap::new();
+            for g in &self.coverage.gaps {
+                let why = match g.why {
+                    Some(GapCause::MemberLost) => "member lost",
+                    Some(GapCause::ZoneMoved) => "zone moved",
+                    Some(GapCause::ReliefLate) => "relief late",
+                    Some(GapCause::NotYetRecruited) => "not yet recruited",
+                    Some(GapCause::NoSpare) => "no spare",
+                    None => "not held at first full coverage",
+                };
+                *causes.entry(why).or_default() += 1;
+            }
+            if !causes.is_empty() {
+                let list: Vec<String> = causes.iter().map(|(w, n)| format!("{n} {w}")).collect();
+                s += &format!("gaps: {}\n", list.join(", "));
+            }
         }
         s += &format!(
             "leaders: loiter radius {:.0} m asked, {:.1} m as their autopilot flies it\n",

@@ -87,17 +87,18 @@ fn render<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &CoverageReport)
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fleet::coverage::GapCause;
     use crate::fleet::coverage::Timeline;
 
     #[test]
     fn every_gap_is_a_red_bar() {
         let places = vec![(0, 0), (0, 1), (1, 0)];
         let mut t = Timeline::new(places.clone());
-        t.update(10.0, &places);
-        t.update(40.0, &[(0, 0), (1, 0)]);
-        t.update(70.0, &places);
-        t.update(90.0, &[(0, 1), (1, 0)]);
-        t.update(95.0, &places);
+        t.update(10.0, &places, |_| (GapCause::NoSpare, 0));
+        t.update(40.0, &[(0, 0), (1, 0)], |_| (GapCause::NoSpare, 0));
+        t.update(70.0, &places, |_| (GapCause::NoSpare, 0));
+        t.update(90.0, &[(0, 1), (1, 0)], |_| (GapCause::NoSpare, 0));
+        t.update(95.0, &places, |_| (GapCause::NoSpare, 0));
         let c = t.report(120.0, vec![]);
         assert_eq!(c.gaps.len(), 2);
         let dir = std::env::temp_dir().join(format!("fw-timeline-{}", std::process::id()));
