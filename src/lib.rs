@@ -30,8 +30,9 @@
 //!   negotiation harness and by the runner's tokio medium.
 //! - [`link`]: MAVLink links: the incremental deframer that turns a byte
 //!   stream into frames and counts what is not one, the generated swarm
-//!   dialect, the codec between negotiation messages and swarm frames, and
-//!   MAVLink 2 signing of the swarm link.
+//!   dialect, the codec between negotiation messages and swarm frames, a
+//!   fire perimeter in chunks (cut, reassembled, published), and MAVLink 2
+//!   signing of the swarm link.
 //! - [`emulator`]: the vehicle emulator's pure core (multicopter and
 //!   fixed-wing physics, battery, the boot timeline and reboots, the ArduCopter,
 //!   ArduPlane and PX4 personalities: modes, arming checks, commands, acks,
@@ -41,7 +42,8 @@
 //! - [`drone`]: a drone's onboard logic, pure: its negotiation machine, the
 //!   intents that follow from it, member replacement and relief, leader
 //!   succession, the rejoin of a follower on a new battery, the takeover
-//!   of a coalition nobody leads, its altitude band (and the
+//!   of a coalition nobody leads, the re-placement of the zones a moved
+//!   fire left, its altitude band (and the
 //!   return band below the orbits), the band of its transit, the launch
 //!   hold that keeps a climb out of other drones' way, and the fence it
 //!   gives its autopilot.
@@ -54,7 +56,8 @@
 //!   link, the swarm socket and the clock.
 //! - [`fleet`]: `firewatch run`: emulated fleet, the tokio driver of the
 //!   [`medium`] and companions on loopback, the coverage tracker (with each
-//!   place's coverage over time), its progress snapshots, tlogs and the
+//!   place's coverage over time and why each gap began), the growing fire
+//!   and its perimeter updates, its progress snapshots, tlogs and the
 //!   report.
 //! - [`emulate`]: its IO shell: tokio tasks serving each vehicle on the ports
 //!   SITL uses.
