@@ -340,3 +340,61 @@ fn a_landed_copter_gets_a_full_battery_after_the_turnaround_and_boots_with_it() 
     assert!(!c.armed());
     assert_eq!(c.mode(), mode::STABILIZE, "booted again");
 }
+
+/// Horizontal metres per second over `secs` of flight from `now`.
+fn speed_over(c: &mut ArduCopter, now: &mut f64, secs: f64) -> f64 {
+    let a = c.position();
+    let end = *now + secs;
+    while *now < end {
+        *now += 0.1;
+        c.step(*now);
+        while c.poll_transmit().is_some() {}
+    }
+    let b = c.position();
+    ((b.x - a.x).powi(2) + (b.y - a.y).powi(2)).sqrt() / secs
+}
+
+/// DO_CHANGE_SPEED holds in the mode it was given in: GUIDED flies at
+/// it, and RTL starts again at RTL_SPEED, or WPNAV_SPEED when RTL_SPEED
+/// is 0 (ArduCopter's `ModeRTL::init`: `wp_and_spline_init(g.rtl_speed_cms)`);
+/// the emulator once wrote it into WPNAV_SPEED, and a follower sent home
+/// after a 5 m/s orbit crawled home at 5 m/s.
+#[test]
+fn a_speed_change_holds_in_its_mode_and_rtl_flies_at_rtl_speed_or_wpnav_speed() {
+    use firewatch::model::Vec2;
+    let home = GeoOrigin {
+        lat: 35.1,
+        lon: -111.75,
+        alt_m: 2100.0,
+    };
+    for (rtl_speed, expected) in [(0.0, 10.0), (700.0, 7.0)] {
+        let mut c = airborne(20.0);
+        c.params.set("RTL_SPEED", rtl_speed).unwrap();
+        let mut now = 20.0;
+        assert_eq!(
+            command(
+                &mut c,
+                MavCmd::MAV_CMD_DO_CHANGE_SPEED,
+                [1.0, 5.0, -1.0, 0.0, 0.0, 0.0, 0.0],
+                now
+            ),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        let (lat, lon) = home.to_wgs84(Vec2::new(0.0, 1_500.0));
+        c.handle(&GCS, &posvel_target(lat, lon, 20.0, 0.0, 0.0), now);
+        // Up to speed, then 40 s at the speed given (some 300 m out).
+        speed_over(&mut c, &mut now, 20.0);
+        let guided = speed_over(&mut c, &mut now, 40.0);
+        assert!((guided - 5.0).abs() < 0.3, "GUIDED at {guided:.2} m/s");
+        assert_eq!(
+            command(&mut c, MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH, [0.0; 7], now),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        speed_over(&mut c, &mut now, 6.0);
+        let rtl = speed_over(&mut c, &mut now, 10.0);
+        assert!(
+            (rtl - expected).abs() < 0.5,
+            "RTL_SPEED {rtl_speed}: RTL at {rtl:.2} m/s, {expected} expected"
+        );
+    }
+}

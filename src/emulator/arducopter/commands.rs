@@ -28,6 +28,11 @@ impl ArduCopter {
             );
             return MavResult::MAV_RESULT_FAILED;
         }
+        // Entering another mode initialises its navigation at the default
+        // speed; the same mode again is no change (`Copter::set_mode`).
+        if m != self.mode {
+            self.speed_cms = None;
+        }
         self.mode = m;
         self.mode_since = now;
         self.guided_vel = None;
@@ -116,7 +121,7 @@ impl ArduCopter {
                 if !(p[1].is_finite() && p[1] > 0.0) {
                     return MavResult::MAV_RESULT_DENIED;
                 }
-                let _ = self.params.set("WPNAV_SPEED", p[1] * 100.0);
+                self.speed_cms = Some(p[1] as f64 * 100.0);
                 MavResult::MAV_RESULT_ACCEPTED
             }
             MAV_CMD_SET_MESSAGE_INTERVAL => {

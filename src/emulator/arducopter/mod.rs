@@ -127,6 +127,11 @@ pub struct ArduCopter {
     /// Velocity feed-forward of a GUIDED position + velocity target (ENU
     /// m/s) and when it was last updated.
     guided_vel: Option<(Enu, f64)>,
+    /// The horizontal speed DO_CHANGE_SPEED set, cm/s, until the next mode
+    /// change: ArduCopter's `set_speed_xy` changes the navigation's speed
+    /// at run time, and entering a mode initialises it again
+    /// (`wp_and_spline_init`), RTL with RTL_SPEED (WPNAV_SPEED at 0).
+    speed_cms: Option<f64>,
     rtl: RtlStage,
     circle: Option<(Enu, f64)>,
     rc3: Option<(u16, f64)>,
@@ -161,6 +166,7 @@ impl ArduCopter {
             ("CIRCLE_RADIUS", 1000.0, MAV_PARAM_TYPE_REAL32),
             ("CIRCLE_RATE", 20.0, MAV_PARAM_TYPE_REAL32),
             ("RTL_ALT", 1500.0, MAV_PARAM_TYPE_INT32),
+            ("RTL_SPEED", 0.0, MAV_PARAM_TYPE_INT16),
             ("LAND_SPEED", 50.0, MAV_PARAM_TYPE_INT16),
             ("PILOT_SPEED_UP", 250.0, MAV_PARAM_TYPE_INT16),
             ("PILOT_SPEED_DN", 0.0, MAV_PARAM_TYPE_INT16),
@@ -210,6 +216,7 @@ impl ArduCopter {
             battery: Battery::new(flight_time_s),
             target: None,
             guided_vel: None,
+            speed_cms: None,
             rtl: RtlStage::Climb,
             circle: None,
             rc3: None,
@@ -349,10 +356,22 @@ impl ArduCopter {
 
     fn limits(&self) -> Limits {
         Limits {
-            speed_mps: self.params.get("WPNAV_SPEED") as f64 / 100.0,
+            speed_mps: self.speed_cms() / 100.0,
             climb_mps: self.params.get("WPNAV_SPEED_UP") as f64 / 100.0,
             descent_mps: self.params.get("WPNAV_SPEED_DN") as f64 / 100.0,
             accel_mps2: self.params.get("WPNAV_ACCEL") as f64 / 100.0,
+        }
+    }
+
+    /// The horizontal speed it flies now, cm/s: what DO_CHANGE_SPEED set
+    /// in this mode, else RTL_SPEED in RTL when above 0, else WPNAV_SPEED
+    /// (`ModeRTL::init`: `wp_and_spline_init(g.rtl_speed_cms)`).
+    fn speed_cms(&self) -> f64 {
+        let rtl = self.params.get("RTL_SPEED") as f64;
+        match self.speed_cms {
+            Some(s) => s,
+            None if self.mode == mode::RTL && rtl > 0.0 => rtl,
+            None => self.params.get("WPNAV_SPEED") as f64,
         }
     }
 
