@@ -36,15 +36,10 @@ fn moved_fire(inst: &Instance) -> FireZone {
     let c = &inst.coalitions[0];
     for d in [200.0, 300.0, 400.0, 500.0] {
         for dir in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
-            let by = Vec2::new(dir.0 * d, dir.1 * d);
-            let ring: Vec<Vec2> = inst
+            let fire = inst
                 .scenario
                 .fire
-                .vertices()
-                .iter()
-                .map(|v| *v + by)
-                .collect();
-            let fire = FireZone::from_ring(&ring);
+                .translated(Vec2::new(dir.0 * d, dir.1 * d));
             let (lo, hi) = fire.bounds();
             let inside = lo.x >= 0.0 && lo.y >= 0.0 && hi.x <= 2_000.0 && hi.y <= 2_000.0;
             if inside && fire.overlap(c.centre, c.radius_m) < inst.placement.target - 0.1 {

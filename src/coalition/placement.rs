@@ -273,12 +273,7 @@ mod tests {
         let fire = FireZone::random(&mut rng, 10_000.0, 14, 2_500.0, 0.4);
         let before = place(&fire, 10_000.0, 3, 800.0, 0.8);
         assert!(before.reached());
-        let moved: Vec<Vec2> = fire
-            .vertices()
-            .iter()
-            .map(|v| *v + Vec2::new(1_500.0, 0.0))
-            .collect();
-        let moved = FireZone::from_ring(&moved);
+        let moved = fire.translated(Vec2::new(1_500.0, 0.0));
         let after = replace(&moved, 12_000.0, &before.centres, 800.0, 0.8);
         assert!(after.reached(), "{after:?}");
         let poly = moved.polygon();
@@ -296,13 +291,7 @@ mod tests {
         let again = replace(&moved, 12_000.0, &before.centres, 800.0, 0.8);
         assert_eq!(again.centres, after.centres);
         // A zone the fire left altogether starts from inside the fire.
-        let far = FireZone::from_ring(
-            &fire
-                .vertices()
-                .iter()
-                .map(|v| *v + Vec2::new(6_000.0, 0.0))
-                .collect::<Vec<_>>(),
-        );
+        let far = fire.translated(Vec2::new(6_000.0, 0.0));
         let jumped = replace(&far, 20_000.0, &before.centres, 800.0, 0.8);
         assert!(jumped.reached(), "{jumped:?}");
     }

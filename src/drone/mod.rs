@@ -347,18 +347,6 @@ impl Drone {
         self.coalition.as_ref()
     }
 
-    /// Every coalition as this drone knows it (moved by perimeter updates,
-    /// [`replan`]).
-    pub fn coalitions(&self) -> &[Coalition] {
-        &self.coalitions
-    }
-
-    /// True when it leads a coalition: a leader no other drone succeeded,
-    /// or a successor.
-    pub fn is_leading(&self) -> bool {
-        matches!(self.role, Role::Leader(_)) && !self.deposed || self.leads.is_some()
-    }
-
     /// A swarm message arrived at `now`.
     pub fn handle_swarm(&mut self, msg: &Message, now: Time) {
         self.last_now = now;

@@ -164,25 +164,16 @@ mod tests {
         Instance::generate(&mission, mission.mission.seed)
     }
 
-    /// The fire of the mission moved by `by` metres.
-    fn moved_fire(inst: &Instance, by: Vec2) -> FireZone {
-        let ring: Vec<Vec2> = inst
-            .scenario
-            .fire
-            .vertices()
-            .iter()
-            .map(|v| *v + by)
-            .collect();
-        FireZone::from_ring(&ring)
-    }
-
     /// The mission's fire moved 250 to 500 m in a compass direction that
     /// leaves zone `k` below the overlap.
     fn fire_leaving(inst: &Instance, k: usize) -> FireZone {
         let c = &inst.coalitions[k];
         for d in [100.0, 150.0, 200.0, 250.0] {
             for dir in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
-                let fire = moved_fire(inst, Vec2::new(dir.0 * d * 2.0, dir.1 * d * 2.0));
+                let fire = inst
+                    .scenario
+                    .fire
+                    .translated(Vec2::new(dir.0 * d * 2.0, dir.1 * d * 2.0));
                 let (lo, hi) = fire.bounds();
                 let inside = lo.x >= 0.0 && lo.y >= 0.0 && hi.x <= 2_000.0 && hi.y <= 2_000.0;
                 if inside && fire.overlap(c.centre, c.radius_m) < inst.placement.target - 0.05 {
@@ -226,7 +217,7 @@ mod tests {
             other => panic!("{other:?}"),
         }
         // Same or older numbers are not news.
-        let back = moved_fire(&inst, Vec2::new(0.0, 0.0));
+        let back = inst.scenario.fire.clone();
         assert!(d.handle_perimeter(7, &back).is_none());
         assert!(d.handle_perimeter(3, &back).is_none());
         assert_eq!(d.coalitions[0].sectors[1].pos, point);
@@ -247,7 +238,7 @@ mod tests {
         d.airborne = true;
         d.phase = Phase::Loitering;
         // The same fire: no zone below the overlap, nothing moves.
-        let same = moved_fire(&inst, Vec2::new(0.0, 0.0));
+        let same = inst.scenario.fire.clone();
         let r = d.handle_perimeter(1, &same).unwrap();
         assert!(r.moved.is_empty(), "{r:?}");
         assert!(d.poll_intent().is_none());

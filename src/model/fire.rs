@@ -81,6 +81,14 @@ impl FireZone {
         })
     }
 
+    /// The zone moved by `by` metres.
+    pub fn translated(&self, by: Vec2) -> FireZone {
+        use geo::Translate;
+        FireZone {
+            area: self.area.translate(by.x, by.y),
+        }
+    }
+
     /// The zone as a `geo` multipolygon.
     pub fn polygon(&self) -> MultiPolygon<f64> {
         self.area.clone()

@@ -39,7 +39,7 @@ use crate::link::Deframer;
 use crate::medium::{LinkModel, Medium};
 use crate::model::fault::FaultKind;
 use crate::model::separation::{Fix, Separation};
-use crate::model::{Mission, Scenario, Vec2};
+use crate::model::{Mission, Scenario};
 use crate::onboard::{Companion, Config, Outgoing};
 
 /// How often the runner's tracker ticks and the end is decided, simulated s.
@@ -451,7 +451,7 @@ impl World {
 
     /// The perimeter update due now, on the air from the mapping node.
     fn publish_perimeter(&mut self, now: f64) {
-        let zones = self.zones();
+        let zones = self.tracker.zones(&self.inst);
         let Some(fire) = self.fire.as_mut() else {
             return;
         };
@@ -477,26 +477,9 @@ impl World {
             };
             self.medium.send(MAPPING_NODE, d, len, t);
         }
-    }
-
-    /// Each coalition zone (centre, radius) as its leader holds it: the
-    /// leader's companion, a successor's, or else any running drone's
-    /// view (every drone computes the same zones).
-    fn zones(&self) -> Vec<(Vec2, f64)> {
-        let running = || self.drones.iter().filter_map(|d| d.companion.as_ref());
-        (0..self.inst.coalitions.len())
-            .map(|k| {
-                let leading = running().find_map(|c| {
-                    c.drone()
-                        .coalition()
-                        .filter(|co| co.id == k && c.drone().is_leading())
-                });
-                let co = leading
-                    .or_else(|| running().find_map(|c| c.drone().coalitions().get(k)))
-                    .unwrap_or(&self.inst.coalitions[k]);
-                (co.centre, co.radius_m)
-            })
-            .collect()
+        // Sending joined it; it hears nothing (the drones' frames would be
+        // copied to it for nobody).
+        self.medium.leave(MAPPING_NODE);
     }
 
     /// Forged (a genuine frame with another signature), replayed (a genuine
