@@ -62,6 +62,7 @@ fn instance(s: &Small) -> Instance {
         resources: vec![],
         mission_time_s: 300.0,
         min_stint_s: None,
+        return_speed_mps: None,
     };
     let centres: Vec<Vec2> = s
         .coalitions
@@ -267,6 +268,7 @@ fn global_at_a_thousand_followers_costs_at_most_50_frames_each() {
         resources: vec![],
         mission_time_s: 900.0,
         min_stint_s: None,
+        return_speed_mps: None,
     };
     let origin = GeoOrigin {
         lat: 35.0,

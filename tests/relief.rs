@@ -11,15 +11,14 @@ use firewatch::sim::{default_limit_s, simulate};
 use serde_json::Value;
 
 /// The Fig. 3 mission as a 25 min watch of 5 min stints, its followers on
-/// 700 to 1,000 s batteries: every member needs relieving; `fleet` lines
-/// added to its `[fleet]`.
+/// 900 to 1,800 s batteries: none can hold the whole watch and come home
+/// with a quarter of its battery; `fleet` lines added to its `[fleet]`.
 fn watch(fleet: &str) -> Mission {
     let text = std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("mission_configs/paper_fig3.toml"),
     )
     .unwrap()
     .replace("mission_time_s = 900", "mission_time_s = 1500")
-    .replace("flight_time_s = [900, 1800]", "flight_time_s = [700, 1000]")
     .replace("[fleet]\n", &format!("[fleet]\nmin_stint_s = 300\n{fleet}"));
     Mission::parse(&text, Path::new("watch.toml")).unwrap()
 }
@@ -81,7 +80,7 @@ fn a_relieved_follower_gets_a_new_battery_and_holds_a_sector_again() {
 }
 
 /// Too few spares for the watch (18 followers for 9 places, fewer of them
-/// eligible, on 700 to 1,000 s batteries and no battery swap): the places
+/// eligible, and no battery swap): the places
 /// go empty, and the report says why each gap began.
 #[test]
 fn a_watch_short_of_spares_has_gaps_and_says_why_each_began() {

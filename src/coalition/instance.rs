@@ -243,7 +243,9 @@ mod tests {
 
     /// The Fig. 3 mission over a 2 h watch: its followers' 15 to 30 min
     /// batteries hold no one the whole watch; with a 10 min shortest stint
-    /// those that reach a coalition with 10 min to spare are eligible.
+    /// those that can fly to a coalition, hold it 10 min and fly home at
+    /// ArduCopter's RTL speed with a quarter of their battery left are
+    /// eligible.
     #[test]
     fn a_shortest_stint_makes_followers_eligible_for_a_watch_longer_than_their_batteries() {
         let text = include_str!("../../mission_configs/paper_fig3.toml")
@@ -260,14 +262,17 @@ mod tests {
         let (none, _) = eligible(&text);
         assert_eq!(none, 0);
         let (some, inst) = eligible(&text.replace("[fleet]\n", "[fleet]\nmin_stint_s = 600\n"));
-        // Eligible by the stint: properties met, transit + 600 s within
+        // Eligible by the stint: properties met, transit, 600 s, the
+        // flight home at 10 m/s at most and a quarter of the battery within
         // the battery.
         let expected = (0..inst.followers().len())
             .filter(|&j| {
                 let f = &inst.followers()[j];
                 inst.coalitions.iter().any(|c| {
+                    let d = (c.centre - f.pos).norm();
                     c.requirement.properties_met(&f.identity.properties)
-                        && (c.centre - f.pos).norm() / f.speed_mps + 600.0 <= f.flight_time_s
+                        && d / f.speed_mps + 600.0 + d / f.speed_mps.min(10.0)
+                            <= 0.75 * f.flight_time_s
                 })
             })
             .count();

@@ -13,6 +13,15 @@ use serde::{Deserialize, Serialize};
 use crate::model::mission::Mission;
 use crate::model::{Follower, Vec2};
 
+/// The share of a follower's full flight time it keeps when it comes home
+/// from a stint, beyond its flight home: above the autopilots'
+/// low-battery failsafes (ArduCopter's BATT_LOW_MAH or BATT_LOW_TIMER set
+/// by the mission, PX4's BAT_LOW_THR 15 %; the emulator's 20 %). A member
+/// leaves its sector with this much besides its flight home
+/// (`drone::replace`), and a follower is eligible for a stint only if it
+/// can fly out, hold the stint and come home with it.
+pub const RETURN_RESERVE: f64 = 0.25;
+
 /// Penalty of an insufficient resource (`gamma(x) = -L` for `x < 1`).
 pub const PENALTY_L: f64 = 1e6;
 
@@ -46,6 +55,14 @@ pub struct Requirement {
     /// the paper's rule, the whole mission.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_stint_s: Option<f64>,
+    /// In a watch of stints, the speed of the followers' return to launch
+    /// (`fleet.follower_autopilot`'s, [`Autopilot::return_speed_mps`]),
+    /// m/s: a follower's flight home is reckoned at it or at its cruise
+    /// speed, whichever is lower; none: at its cruise speed.
+    ///
+    /// [`Autopilot::return_speed_mps`]: crate::model::mission::Autopilot::return_speed_mps
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub return_speed_mps: Option<f64>,
 }
 
 impl Requirement {
@@ -72,6 +89,10 @@ impl Requirement {
             resources,
             mission_time_s: mission.mission.mission_time_s,
             min_stint_s: mission.fleet.min_stint_s,
+            return_speed_mps: mission
+                .fleet
+                .min_stint_s
+                .map(|_| mission.fleet.follower_autopilot.return_speed_mps()),
         }
     }
 
@@ -93,9 +114,22 @@ impl Requirement {
 
     /// True when the follower can fly to `centre` and still stay on station
     /// for [`Requirement::on_station_s`] (the paper's `d_jk <= D`: the whole
-    /// mission).
+    /// mission); in a watch of stints, and then fly home and land with
+    /// [`RETURN_RESERVE`] of its flight time left.
     pub fn reachable(&self, pos: Vec2, speed_mps: f64, flight_time_s: f64, centre: Vec2) -> bool {
-        (centre - pos).norm() / speed_mps + self.on_station_s() <= flight_time_s
+        let d = (centre - pos).norm();
+        let out_s = d / speed_mps;
+        match self.min_stint_s {
+            None => out_s + self.on_station_s() <= flight_time_s,
+            Some(_) => {
+                let home_mps = self
+                    .return_speed_mps
+                    .map_or(speed_mps, |r| r.min(speed_mps));
+                let home_s = d / home_mps.max(0.1);
+                out_s + self.on_station_s() + home_s + RETURN_RESERVE * flight_time_s
+                    <= flight_time_s
+            }
+        }
     }
 
     /// Feasibility of a follower for a coalition centred at `centre`.
@@ -169,16 +203,22 @@ mod tests {
             resources: vec![],
             mission_time_s: 900.0,
             min_stint_s: None,
+            return_speed_mps: None,
         };
         let at = Vec2::new(0.0, 0.0);
         // 3000 m at 10 m/s is 300 s; 300 + 900 = 1200.
         assert!(r.reachable(at, 10.0, 1200.0, Vec2::new(3000.0, 0.0)));
         assert!(!r.reachable(at, 10.0, 1199.0, Vec2::new(3000.0, 0.0)));
-        // A 10-minute stint: 300 + 600 = 900 s of battery suffice.
+        // A 10-minute stint: 300 s out, 600 s on station, 300 s home and a
+        // quarter of the battery kept: 1200 / 0.75 = 1600 s suffice.
         r.min_stint_s = Some(600.0);
         assert_eq!(r.on_station_s(), 600.0);
-        assert!(r.reachable(at, 10.0, 900.0, Vec2::new(3000.0, 0.0)));
-        assert!(!r.reachable(at, 10.0, 899.0, Vec2::new(3000.0, 0.0)));
+        assert!(r.reachable(at, 10.0, 1600.0, Vec2::new(3000.0, 0.0)));
+        assert!(!r.reachable(at, 10.0, 1599.0, Vec2::new(3000.0, 0.0)));
+        // Home at a return speed of 5 m/s takes 600 s: 1500 / 0.75 = 2000 s.
+        r.return_speed_mps = Some(5.0);
+        assert!(r.reachable(at, 10.0, 2000.0, Vec2::new(3000.0, 0.0)));
+        assert!(!r.reachable(at, 10.0, 1999.0, Vec2::new(3000.0, 0.0)));
         // A stint longer than what is left of the mission asks for the rest.
         r.mission_time_s = 100.0;
         assert_eq!(r.on_station_s(), 100.0);

@@ -199,6 +199,7 @@ mod tests {
                         resources: vec![0.0],
                         mission_time_s: 0.0,
                         min_stint_s: None,
+                        return_speed_mps: None,
                     },
                     sectors: Vec::new(),
                 };

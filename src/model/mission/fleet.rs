@@ -26,6 +26,22 @@ pub enum Autopilot {
     Px4,
 }
 
+impl Autopilot {
+    /// The ground speed its return to launch flies at with its defaults,
+    /// m/s: ArduCopter's RTL at RTL_SPEED, which is 0 and so WPNAV_SPEED
+    /// (1000 cm/s; `ModeRTL::init`); PX4's at its cruise speed
+    /// MPC_XY_CRUISE (5 m/s, as measured on PX4 SITL); ArduPlane's at its
+    /// cruise airspeed (AIRSPEED_CRUISE, 22 m/s; an upper bound, as each
+    /// follower's own cruise speed also bounds it).
+    pub fn return_speed_mps(self) -> f64 {
+        match self {
+            Autopilot::Px4 => 5.0,
+            Autopilot::Arducopter => 10.0,
+            Autopilot::Arduplane => 22.0,
+        }
+    }
+}
+
 /// How the companion reaches an emulated ArduPilot vehicle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
