@@ -22,7 +22,8 @@
 //!   airborne (above [`AIRBORNE_M`]), below the top of that space and
 //!   within `separation_m + TRANSIT_MARGIN_M + DRIFT_M` of it, or in
 //!   transit on a track to its sector point that comes that close within
-//!   [`APPROACH_M`]; or while a drone of a lower system id is about to
+//!   [`APPROACH_M`], or returning home within [`RETURN_APPROACH_M`]
+//!   beyond that distance; or while a drone of a lower system id is about to
 //!   launch (in transit, on the ground) within `separation_m +
 //!   TRANSIT_MARGIN_M` of its home: of two launching side by side, the
 //!   lower goes first.
@@ -56,6 +57,12 @@ pub const DRIFT_M: f64 = 40.0;
 /// How far along its track a drone in transit counts as coming, metres: a
 /// climb to the top band (100 m at 2.5 m/s) and more at a plane's cruise.
 pub const APPROACH_M: f64 = 1000.0;
+
+/// How far beyond the climb space a drone coming home holds a launch,
+/// metres: half a minute at a multicopter's return speed. Its home is
+/// usually a pad of the same launch site, and its descent and landing
+/// beside a climb would pass closer than a separation.
+pub const RETURN_APPROACH_M: f64 = 300.0;
 
 /// How far ahead of its start a plane's takeoff climbs out to its loiter
 /// point, metres (ArduPlane's `TKOFF_DIST` default).
@@ -147,7 +154,7 @@ impl Heard {
                 if s.alt_m >= top || matches!(s.phase, Phase::Orbiting | Phase::Loitering) {
                     return false;
                 }
-                if d < near {
+                if d < near || (s.phase == Phase::Returning && d < near + RETURN_APPROACH_M) {
                     return true;
                 }
                 match (s.phase, s.station) {

@@ -95,6 +95,9 @@ pub struct Flight {
     pub takeoff_deadline_s: f64,
     /// Height between altitude bands, metres ([`layers`]).
     pub separation_m: f64,
+    /// The ground speed a follower's return to launch flies at, m/s: what
+    /// its flight home is reckoned at ([`replace::home_s`]).
+    pub return_speed_mps: f64,
 }
 
 impl Flight {
@@ -108,6 +111,7 @@ impl Flight {
             leader_loiter_radius_m: mission.leaders.loiter_radius_m,
             takeoff_deadline_s: f.takeoff_deadline_s,
             separation_m: f.separation_m,
+            return_speed_mps: f.follower_autopilot.return_speed_mps(),
         }
     }
 }
@@ -125,6 +129,7 @@ impl Flight {
             leader_loiter_radius_m: 80.0,
             takeoff_deadline_s: 60.0,
             separation_m: 15.0,
+            return_speed_mps: 10.0,
         }
     }
 }
@@ -224,9 +229,13 @@ pub struct Drone {
     pads: Vec<crate::model::Follower>,
     /// A relief orbiting in the relief band ([`layers::relief_alt_m`]).
     in_relief_band: bool,
-    /// Whether this member relieves another (decided by the first roster
-    /// that names it: [`Drone::note_relief`]); none before.
-    is_relief: Option<bool>,
+    /// The member this one relieves, if any (decided by the first roster
+    /// that names it: [`Drone::note_relief`]); none before, `Some(None)`
+    /// when it relieves nobody or the member it relieved has left.
+    relieves: Option<Option<usize>>,
+    /// A leaving member flying out of its circle before it comes down
+    /// ([`Drone::leave_orbit`]).
+    clearing_orbit: bool,
     /// Re-placement over a moved fire ([`replan`]).
     replan: replan::Replan,
 }
@@ -311,7 +320,8 @@ impl Drone {
             launching_to_m: None,
             pads: instance.followers().to_vec(),
             in_relief_band: false,
-            is_relief: None,
+            relieves: None,
+            clearing_orbit: false,
             replan: replan::Replan {
                 field_m: instance.scenario.field_m,
                 target: instance.placement.target,
@@ -399,6 +409,11 @@ impl Drone {
     pub fn refresh_identity(&mut self, vehicle: &VehicleState, now: Time) -> bool {
         if self.rejoin_if_recharged(vehicle, now) {
             return true;
+        }
+        if let (Some(full), Some((lat, lon))) = (self.endurance_s, vehicle.where_now(now.secs())) {
+            if let Some(left) = vehicle.flight_time_left_s(full) {
+                self.leave_if_low(left, self.origin.to_local(lat, lon), now);
+            }
         }
         let (Machinery::Follower(m), Some(full), None) =
             (&mut self.machine, self.endurance_s, self.station)
@@ -561,7 +576,8 @@ impl Drone {
                 r.reliefs.contains_key(&s) || r.reliefs.values().any(|x| x.recruit == Some(j))
             };
             let wanted = roster.members.iter().find(|&(&j, m)| {
-                !busy(j, m.sector, roster) && replace::relief_due(co, &self.pads, j, m, now)
+                !busy(j, m.sector, roster)
+                    && replace::relief_due(co, &self.flight, &self.pads, j, m, now)
             });
             if let Some((&j, m)) = wanted {
                 tracing::info!(
@@ -759,7 +775,7 @@ impl Drone {
                     if let Some(a) = offer {
                         let a = self.placed_station(a);
                         self.station = Some(a);
-                        self.is_relief = None;
+                        self.relieves = None;
                         if let Role::Follower(j) = self.role {
                             self.watch =
                                 Some(succession::Watch::new(a.leader as usize, j, self.last_now));
@@ -799,7 +815,7 @@ impl Drone {
             from: m.me().pos,
             to: Vec2::new(a.x_m as f64, a.y_m as f64),
         };
-        if self.is_relief == Some(true) {
+        if matches!(self.relieves, Some(Some(_))) {
             return transit::relief_transit_alt_m(
                 &self.flight,
                 &self.coalitions,
@@ -924,6 +940,9 @@ impl Drone {
                     }
                     _ => self.intents.extend(self.station_intent()),
                 }
+            }
+            Event::Arrived if self.clearing_orbit && self.phase == Phase::Returning => {
+                self.cleared_orbit();
             }
             // A drone sent home does not take its station back.
             Event::Orbiting | Event::Arrived

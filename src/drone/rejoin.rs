@@ -51,7 +51,8 @@ impl Drone {
         self.airborne = false;
         self.before_lost = None;
         self.launching_to_m = None;
-        self.is_relief = None;
+        self.relieves = None;
+        self.clearing_orbit = false;
         self.in_relief_band = false;
         true
     }

@@ -13,6 +13,8 @@ use super::{Drone, Phase, Role};
 use crate::coalition::instance::Coalition;
 use crate::coalition::protocol::auction_leader::{AuctionLeader, FillValue};
 use crate::coalition::protocol::{Leader, Machine, Message, Time, Timing, Transmit};
+use crate::coalition::value::RETURN_RESERVE;
+use crate::model::Vec2;
 
 /// Seconds without a member's status before it counts as failed.
 pub const MEMBER_SILENT_S: f64 = 10.0;
@@ -35,13 +37,6 @@ pub const FORMATION_RETRIES: u32 = 1;
 /// margin; its transit is reckoned as the median of the fire report's
 /// followers' from their pads ([`relief_due`]).
 pub const RELIEF_LEAD_S: f64 = 120.0;
-
-/// The share of a follower's full flight time it keeps when it leaves for
-/// home, beyond the flight home: above the autopilots' low-battery
-/// failsafes (ArduCopter's BATT_LOW_MAH or BATT_LOW_TIMER set by the
-/// mission, PX4's BAT_LOW_THR 15 %; the emulator's 20 %), so that a relief
-/// comes before the autopilot takes the vehicle home on its own.
-pub const RELIEF_RESERVE: f64 = 0.25;
 
 /// Seconds before a relief round that found nobody is tried again: a
 /// member still holds the sector, and every round asks every follower in
@@ -66,11 +61,13 @@ pub struct Relief {
 /// (follower `j` of the fire report's `pads`) at `now`: in a watch of
 /// stints (`fleet.min_stint_s`), when the member must leave before the
 /// mission ends and its time on station left (before it keeps
-/// [`RELIEF_RESERVE`] of its flight time and its flight home) is down to
+/// [`RETURN_RESERVE`] of its flight time and its flight home, [`home_s`])
+/// is down to
 /// what a relief needs: [`RELIEF_LEAD_S`] and the median transit to the
 /// sector point from the pads.
 pub fn relief_due(
     co: &Coalition,
+    flight: &super::Flight,
     pads: &[crate::model::Follower],
     j: usize,
     member: &Member,
@@ -88,33 +85,37 @@ pub fn relief_due(
     let mut transits: Vec<f64> = pads.iter().map(transit).collect();
     transits.sort_by(f64::total_cmp);
     let median = transits[transits.len() / 2];
-    let on_station_s = left - transit(pad) - RELIEF_RESERVE * pad.flight_time_s;
+    let on_station_s = left - home_s(flight, pad, point.pos) - RETURN_RESERVE * pad.flight_time_s;
     let mission_left_s = co.requirement.mission_time_s - now.secs();
     on_station_s < mission_left_s && on_station_s <= RELIEF_LEAD_S + median
 }
 
 impl Drone {
-    /// Whether another member holds this member's sector in its leader's
-    /// roster, and whether the roster names this member.
-    fn sector_shared(&self) -> (bool, bool) {
+    /// Another member its leader's roster names for this member's sector
+    /// (the lowest such follower), and whether the roster names this
+    /// member.
+    fn sector_shared(&self) -> (Option<usize>, bool) {
         let (Some(a), Some(r), Role::Follower(me)) = (
             self.station,
             self.watch.as_ref().and_then(|w| w.roster.as_ref()),
             self.role,
         ) else {
-            return (false, false);
+            return (None, false);
         };
         let other = r
             .members
             .iter()
-            .any(|e| e.sector == a.sector as usize && e.follower != me);
+            .filter(|e| e.sector == a.sector as usize && e.follower != me)
+            .map(|e| e.follower)
+            .min();
         (other, r.members.iter().any(|e| e.follower == me))
     }
 
     /// A roster came: the first that names this member says whether it
-    /// is a relief (another member already named for its sector).
+    /// is a relief (another member already named for its sector) and
+    /// which member it relieves.
     pub(super) fn note_relief(&mut self) {
-        if self.is_relief.is_some() {
+        if self.relieves.is_some() {
             return;
         }
         let (other, true) = self.sector_shared() else {
@@ -126,10 +127,10 @@ impl Drone {
                 .get(a.leader as usize)
                 .is_some_and(|co| co.requirement.min_stint_s.is_some())
         });
-        let other = other && watch;
-        self.is_relief = Some(other);
+        let other = other.filter(|_| watch);
+        self.relieves = Some(other);
         // A relief already on its way flies on in its relief transit band.
-        if let (true, true, Phase::Transit, Some(a)) =
+        if let (Some(_), true, Phase::Transit, Some(a)) =
             (other, self.airborne, self.phase, self.station)
         {
             let (lat, lon) = self
@@ -144,16 +145,32 @@ impl Drone {
         }
     }
 
-    /// True while this follower relieves another member that its
-    /// leader's roster still names for the sector: it orbits in the
-    /// relief band until the roster names it alone.
+    /// True while this follower relieves a member that its leader's
+    /// roster still names for the sector: it orbits in the relief band
+    /// until the roster no longer names that member. A member relieved in
+    /// its turn (the roster names its own relief beside it) is not one.
     pub(super) fn relieving(&self) -> bool {
-        self.is_relief == Some(true) && self.sector_shared().0
+        let Some(Some(old)) = self.relieves else {
+            return false;
+        };
+        let (Some(a), Some(r)) = (
+            self.station,
+            self.watch.as_ref().and_then(|w| w.roster.as_ref()),
+        ) else {
+            return false;
+        };
+        r.members
+            .iter()
+            .any(|e| e.follower == old && e.sector == a.sector as usize)
     }
 
-    /// A relief in the relief band whose roster now names it alone for its
-    /// sector takes the sector's band (the member it relieved has left).
+    /// A relief whose roster no longer names the member it relieves (the
+    /// member left) holds the sector alone: in the relief band, it takes
+    /// the sector's band.
     pub(super) fn relief_descends(&mut self) {
+        if matches!(self.relieves, Some(Some(_))) && !self.relieving() && self.sector_shared().1 {
+            self.relieves = Some(None);
+        }
         if self.in_relief_band && self.phase == Phase::Orbiting && !self.relieving() {
             self.in_relief_band = false;
             self.intents.extend(self.station_intent());
@@ -185,8 +202,119 @@ impl Drone {
             Phase::Failed => self.before_lost = Some(Phase::Returning),
             _ => self.phase = Phase::Returning,
         }
+        self.leave_orbit();
+    }
+
+    /// A member leaving its sector's orbit goes home in the return band
+    /// ([`super::layers`]); from its orbit it first flies out of the
+    /// circle, in its band, to [`LEAVE_CLEAR_M`] beyond it on the side of
+    /// its pad, and comes down only there ([`Drone::cleared_orbit`]).
+    /// Coming down where it is, it would cross the band of a relief that
+    /// orbits the same circle below it.
+    pub(super) fn leave_orbit(&mut self) {
+        let leave = super::layers::leaving_intent(&self.flight, self.role);
+        let (Some(a), Role::Follower(j), true, true) = (
+            self.station,
+            self.role,
+            self.airborne,
+            matches!(leave, crate::autopilot::Intent::Return { .. }),
+        ) else {
+            self.intents.push(leave);
+            return;
+        };
+        let centre = Vec2::new(a.x_m as f64, a.y_m as f64);
+        let radius = if a.orbit_radius_m > 0.0 {
+            a.orbit_radius_m as f64
+        } else {
+            self.orbit_radius_m
+        };
+        let towards = self
+            .pads
+            .get(j)
+            .map(|p| p.pos - centre)
+            .filter(|d| d.norm() > 1.0)
+            .map_or(Vec2::new(0.0, -1.0), |d| d / d.norm());
+        let out = centre + towards * (radius + self.flight.separation_m + LEAVE_CLEAR_M);
+        let (lat, lon) = self.origin.to_wgs84(out);
+        let alt_m = if self.in_relief_band {
+            self.relief_alt_m(&a)
+        } else {
+            self.station_alt_m(&a)
+        };
+        self.in_relief_band = false;
+        self.clearing_orbit = true;
+        self.intents.push(crate::autopilot::Intent::GoTo {
+            lat,
+            lon,
+            alt_m,
+            speed_mps: self.flight.orbit_speed_mps,
+        });
+    }
+
+    /// A leaving member out of its circle ([`Drone::leave_orbit`]) comes
+    /// down to the return band and goes home.
+    pub(super) fn cleared_orbit(&mut self) {
+        self.clearing_orbit = false;
         self.intents
             .push(super::layers::leaving_intent(&self.flight, self.role));
+    }
+}
+
+/// How far beyond its circle, and its separation from it, a member
+/// leaving its orbit flies before it comes down, metres.
+pub const LEAVE_CLEAR_M: f64 = 10.0;
+
+/// Seconds follower `pad` needs to fly home from `from`: at its return
+/// to launch's speed ([`super::Flight::return_speed_mps`]) or its own
+/// cruise speed, whichever is lower.
+pub fn home_s(flight: &super::Flight, pad: &crate::model::Follower, from: Vec2) -> f64 {
+    let speed = flight.return_speed_mps.min(pad.speed_mps).max(0.1);
+    (from - pad.pos).norm() / speed
+}
+
+impl Drone {
+    /// In a watch of stints (`fleet.min_stint_s`), a member orbiting its
+    /// sector whose battery is down to its flight home ([`home_s`]) and
+    /// its reserve ([`RETURN_RESERVE`] of its full flight time) leaves
+    /// whether its relief came or not: waiting longer, it would reach the
+    /// autopilot's low-battery failsafe far from home and come down on the
+    /// way. It leaves as a relieved member does, in the return band below
+    /// every orbit; its leader sees it return and recruits for the sector.
+    /// A relief waiting in the relief band above the member it relieves
+    /// does not (it came on a full battery, and its way down crosses the
+    /// member's orbit). True when it left.
+    pub(super) fn leave_if_low(&mut self, left_s: f64, pos: Vec2, now: Time) -> bool {
+        let (Some(a), Some(full), Role::Follower(j), None) =
+            (self.station, self.endurance_s, self.role, self.leads)
+        else {
+            return false;
+        };
+        let watch = self
+            .coalitions
+            .get(a.leader as usize)
+            .is_some_and(|c| c.requirement.min_stint_s.is_some());
+        if !watch || !self.airborne || self.phase != Phase::Orbiting || self.in_relief_band {
+            return false;
+        }
+        let Some(pad) = self.pads.get(j) else {
+            return false;
+        };
+        let home_s = home_s(&self.flight, pad, pos);
+        if left_s > home_s + RETURN_RESERVE * full {
+            return false;
+        }
+        tracing::warn!(
+            coalition = a.leader,
+            sector = a.sector,
+            battery_s = left_s,
+            home_s,
+            t = now.secs(),
+            "battery down to the flight home and the reserve; leaving the sector"
+        );
+        self.watch = None;
+        self.phase = Phase::Returning;
+        self.leave_orbit();
+        true
     }
 }
 
@@ -555,9 +683,23 @@ mod tests {
         d.watch = Some(w);
         d.leave_if_replaced(Time(4 * S));
         assert_eq!(d.phase(), Phase::Returning);
-        // 40 m less a separation of 15 m: below the lowest orbit band.
+        // Out of its 30 m circle first, in its band, a separation and 10 m
+        // beyond it towards its pad...
+        let Some(Intent::GoTo {
+            lat, lon, alt_m, ..
+        }) = d.poll_intent()
+        else {
+            panic!("a go-to out of the circle first");
+        };
+        let out = d.origin.to_local(lat, lon) - Vec2::new(100.0, 50.0);
+        assert!((out.norm() - 55.0).abs() < 0.01, "{out:?}");
+        assert_eq!(alt_m, d.station_alt_m(&d.station.unwrap()));
+        assert_eq!(d.poll_intent(), None);
+        d.handle_vehicle(&crate::autopilot::Event::Arrived);
+        // ...then 40 m less a separation of 15 m: below the lowest orbit band.
         assert_eq!(d.poll_intent(), Some(Intent::Return { alt_m: 25.0 }));
         assert_eq!(d.poll_intent(), None);
+        assert_eq!(d.phase(), Phase::Returning);
     }
 
     #[test]
