@@ -138,6 +138,30 @@ impl Heard {
         );
     }
 
+    /// A drone other than `me` heard at `now` within `within_m` of
+    /// `centre` and `half_m` of `alt_m` above home, if any: a member
+    /// leaving the circle of a sector whose band a relief would take
+    /// ([`super::Drone::band_taken`]).
+    pub fn in_band_near(
+        &self,
+        me: Addr,
+        centre: Vec2,
+        within_m: f64,
+        alt_m: f64,
+        half_m: f64,
+        now: Time,
+    ) -> Option<Addr> {
+        self.seen
+            .iter()
+            .filter(|(&who, s)| who != me && now.secs() - s.at.secs() <= HEARD_STALE_S)
+            .find(|(_, s)| {
+                s.phase != Phase::Landed
+                    && (s.pos - centre).norm() < within_m
+                    && (s.alt_m - alt_m).abs() < half_m
+            })
+            .map(|(&who, _)| who)
+    }
+
     /// The drone that holds `launch` at `now`, if any (the module's rule).
     pub fn holder(&self, launch: &Launch, flight: &Flight, now: Time) -> Option<Addr> {
         let keep = flight.separation_m + TRANSIT_MARGIN_M;

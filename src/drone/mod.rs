@@ -415,6 +415,7 @@ impl Drone {
                 self.leave_if_low(left, self.origin.to_local(lat, lon), now);
             }
         }
+        self.relief_descends();
         let (Machinery::Follower(m), Some(full), None) =
             (&mut self.machine, self.endurance_s, self.station)
         else {
@@ -795,6 +796,26 @@ impl Drone {
         layers::relief_alt_m(&self.flight, c, a.sector as usize, sectors)
     }
 
+    /// True while another drone is heard in `a`'s band near its circle:
+    /// out to where a member leaving it comes down
+    /// ([`Drone::leave_orbit`]) and a separation beyond, within a
+    /// separation of the band. A follower arriving then waits in the
+    /// relief band ([`Drone::relief_descends`]).
+    fn band_taken(&self, a: &Assign) -> bool {
+        let radius = if a.orbit_radius_m > 0.0 {
+            a.orbit_radius_m as f64
+        } else {
+            self.orbit_radius_m
+        };
+        let sep = self.flight.separation_m;
+        let within_m = radius + 2.0 * sep + replace::LEAVE_CLEAR_M;
+        let centre = Vec2::new(a.x_m as f64, a.y_m as f64);
+        let band = self.station_alt_m(a);
+        self.heard
+            .in_band_near(self.addr(), centre, within_m, band, sep, self.last_now)
+            .is_some()
+    }
+
     /// A follower's band for its station ([`layers`]).
     fn station_alt_m(&self, a: &Assign) -> f64 {
         let c = a.leader as usize;
@@ -923,11 +944,14 @@ impl Drone {
                 if matches!(self.role, Role::Follower(_)) && self.phase == Phase::Transit =>
             {
                 // A relief arriving while the member it relieves still
-                // orbits changes height over the sector point (30 m from
+                // orbits, or still flies out of its circle in the sector's
+                // band, changes height over the sector point (30 m from
                 // the member's circle) to the relief band, then orbits
                 // there (`replace::Relief`).
                 match self.station {
-                    Some(a) if !self.in_relief_band && self.relieving() => {
+                    Some(a)
+                        if !self.in_relief_band && (self.relieving() || self.band_taken(&a)) =>
+                    {
                         self.in_relief_band = true;
                         let (lat, lon) =
                             self.origin.to_wgs84(Vec2::new(a.x_m as f64, a.y_m as f64));

@@ -166,12 +166,17 @@ impl Drone {
 
     /// A relief whose roster no longer names the member it relieves (the
     /// member left) holds the sector alone: in the relief band, it takes
-    /// the sector's band.
+    /// the sector's band once no other drone is heard in it near the
+    /// circle ([`Drone::band_taken`]: the member flying out of it).
     pub(super) fn relief_descends(&mut self) {
         if matches!(self.relieves, Some(Some(_))) && !self.relieving() && self.sector_shared().1 {
             self.relieves = Some(None);
         }
-        if self.in_relief_band && self.phase == Phase::Orbiting && !self.relieving() {
+        if self.in_relief_band
+            && self.phase == Phase::Orbiting
+            && !self.relieving()
+            && !self.station.is_some_and(|a| self.band_taken(&a))
+        {
             self.in_relief_band = false;
             self.intents.extend(self.station_intent());
         }
