@@ -108,3 +108,38 @@ fn a_watch_short_of_spares_has_gaps_and_says_why_each_began() {
         "{gaps:?}"
     );
 }
+
+/// `mission_configs/long_watch.toml` one spare short of its sizing rule
+/// (44 followers: the roster's last follower left out): the 2 h watch runs
+/// to its end, and the report shows its gaps and why each began.
+#[test]
+fn the_long_watch_one_spare_short_of_its_sizing_rule_shows_its_gaps_and_why() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("mission_configs/long_watch.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let full = Mission::parse(&text, &path).unwrap();
+    let last = text.rfind("[[fleet.drones]]").unwrap();
+    let count = format!("count = {}", full.followers.count);
+    assert!(text.contains(&count), "{count}");
+    let text = text[..last].replace(&count, &format!("count = {}", full.followers.count - 1));
+    let m = Mission::parse(&text, &path).unwrap();
+    assert_eq!(m.fleet.drones.len() + 1, full.fleet.drones.len());
+    let o = simulate(&m, 0, &[], default_limit_s(&m)).unwrap();
+    let r = serde_json::to_value(&o.report).unwrap();
+    println!("{}", o.report.summary());
+    let coverage = &r["coverage"];
+    // The watch ran to its end.
+    assert!(
+        f(coverage, "to_s") >= m.mission.mission_time_s,
+        "{coverage}"
+    );
+    let gaps = coverage["gaps"].as_array().unwrap();
+    assert!(!gaps.is_empty(), "{coverage}");
+    for g in gaps {
+        println!("{g}");
+        assert!(f(g, "to_s") > f(g, "from_s"), "{g}");
+        assert!(g["why"].is_string(), "{g}");
+        assert!(g["spares"].is_u64(), "{g}");
+    }
+    assert!(f(coverage, "longest_gap_s") > 0.0, "{coverage}");
+    assert!(f(coverage, "time_weighted") < 1.0, "{coverage}");
+}
