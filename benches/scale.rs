@@ -39,6 +39,7 @@ fn synthetic(coalitions: usize, sectors: usize, followers: usize, seed: u64) -> 
         resources: vec![],
         mission_time_s: 900.0,
         min_stint_s: None,
+        return_speed_mps: None,
     };
     let centres: Vec<Vec2> = (0..coalitions).map(|_| pt()).collect();
     let followers = (0..followers)
