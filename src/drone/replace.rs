@@ -283,11 +283,11 @@ impl Drone {
     /// its reserve ([`RETURN_RESERVE`] of its full flight time) leaves
     /// whether its relief came or not: waiting longer, it would reach the
     /// autopilot's low-battery failsafe far from home and come down on the
-    /// way. It leaves as a relieved member does, in the return band below
-    /// every orbit; its leader sees it return and recruits for the sector.
-    /// A relief waiting in the relief band above the member it relieves
-    /// does not (it came on a full battery, and its way down crosses the
-    /// member's orbit). True when it left.
+    /// way. It leaves as a relieved member does ([`Drone::leave_orbit`]);
+    /// its leader sees it return and recruits for the sector. A relief
+    /// waiting in the relief band of the member it relieves does not (it
+    /// came on a full battery, and its way down would cross the member's
+    /// orbit). True when it left.
     pub(super) fn leave_if_low(&mut self, left_s: f64, pos: Vec2, now: Time) -> bool {
         let (Some(a), Some(full), Role::Follower(j), None) =
             (self.station, self.endurance_s, self.role, self.leads)
