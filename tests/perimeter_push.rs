@@ -163,17 +163,9 @@ fn a_pushed_perimeter_reaches_the_fleet_and_bad_chunks_are_counted() {
     )
     .unwrap();
     // Tampered: a latitude byte changed after signing, the checksum made
-    // good again (as a forger would; a bad checksum alone leaves the
-    // deframer to resynchronise inside the frame, and how much of the rest
-    // it counts depends on the random signature bytes).
+    // good again.
     let mut tampered = signed(&mut signer, &newer[..1]).remove(0);
-    tampered[20] ^= 0x01;
-    let len = tampered[1] as usize;
-    let crc = firewatch::link::deframe::crc16(
-        &tampered[1..10 + len],
-        <SwarmMessage as mavlink::Message>::extra_crc(44010),
-    );
-    tampered[10 + len..12 + len].copy_from_slice(&crc.to_le_bytes());
+    crate::common::tamper_keeping_crc(&mut tampered, 20, 0x01);
     // An older update than the one applied, signed right.
     let older = signed(&mut signer, &to_chunks(999, &fire).unwrap());
     // A malformed chunk, signed right: its index is past its count.

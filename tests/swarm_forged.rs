@@ -56,20 +56,11 @@ async fn forged_unsigned_tampered_and_replayed_frames_are_dropped() {
     let forged = Signer::new(Key::new([9u8; 32]), 2)
         .sign(header(), &msg, now())
         .unwrap();
-    // Signed right, then one payload byte changed. Its CRC fails and the
-    // deframer looks for the next start byte (0xFD) from the byte after
-    // the first: one among the signature's bytes, which change with the
-    // time, would start a frame of an unknown id. Signed again until none
-    // is there (each try 13 bytes that hold no 0xFD with odds of 95 %).
+    // Signed right, then one payload byte changed, the checksum made good
+    // again.
     let mut signer = Signer::new(key.clone(), 2);
-    let tampered = (0..1000)
-        .map(|_| {
-            let mut t = signer.sign(header(), &msg, now()).unwrap();
-            t[12] ^= 0x40;
-            t
-        })
-        .find(|t| !t[1..].contains(&0xFD))
-        .expect("a tampered frame with one start byte");
+    let mut tampered = signer.sign(header(), &msg, now()).unwrap();
+    crate::common::tamper_keeping_crc(&mut tampered, 12, 0x40);
     // Genuine, then the same bytes again (a replay).
     let genuine = signer.sign(header(), &msg, now()).unwrap();
     for frame in [&unsigned, &forged, &tampered, &genuine, &genuine] {
@@ -94,7 +85,8 @@ async fn forged_unsigned_tampered_and_replayed_frames_are_dropped() {
     assert_eq!(c.received, 1);
     assert_eq!(c.verify.unsigned, 1, "{c:?}");
     assert_eq!(c.verify.replayed, 1, "{c:?}");
-    // The tampered frame fails its CRC (the deframer) or its signature.
+    // The tampered frame fails its signature (its checksum is good), the
+    // forged one too.
     assert_eq!(c.verify.bad_signature + c.deframe.bad_crc, 2, "{c:?}");
     assert_eq!(c.rejected(), 4, "{c:?}");
 }

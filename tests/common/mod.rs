@@ -127,3 +127,19 @@ pub fn run_script(script: &str, args: &[String], limit: Duration) -> String {
     assert!(status.success(), "{script} failed:\n{out}\n{err}");
     out
 }
+
+/// Flip `mask` in byte `at` of a signed MAVLink 2 swarm frame after
+/// signing, and make its checksum good again, as a forger would: the frame
+/// then fails its signature. A bad checksum alone leaves the deframer to
+/// resynchronise inside the frame, and what it finds in the rest depends
+/// on the signature's bytes, which change with the time.
+pub fn tamper_keeping_crc(frame: &mut [u8], at: usize, mask: u8) {
+    frame[at] ^= mask;
+    let len = frame[1] as usize;
+    let id = u32::from_le_bytes([frame[7], frame[8], frame[9], 0]);
+    let crc = firewatch::link::deframe::crc16(
+        &frame[1..10 + len],
+        <firewatch::link::dialect::SwarmMessage as mavlink::Message>::extra_crc(id),
+    );
+    frame[10 + len..12 + len].copy_from_slice(&crc.to_le_bytes());
+}
