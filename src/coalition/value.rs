@@ -122,14 +122,23 @@ impl Requirement {
         match self.min_stint_s {
             None => out_s + self.on_station_s() <= flight_time_s,
             Some(_) => {
-                let home_mps = self
-                    .return_speed_mps
-                    .map_or(speed_mps, |r| r.min(speed_mps));
-                let home_s = d / home_mps.max(0.1);
-                out_s + self.on_station_s() + home_s + RETURN_RESERVE * flight_time_s
+                out_s
+                    + self.on_station_s()
+                    + self.home_s(d, speed_mps)
+                    + RETURN_RESERVE * flight_time_s
                     <= flight_time_s
             }
         }
+    }
+
+    /// Seconds a follower cruising at `speed_mps` needs to fly `d_m`
+    /// home: at [`Requirement::return_speed_mps`] or its cruise speed,
+    /// whichever is lower.
+    pub fn home_s(&self, d_m: f64, speed_mps: f64) -> f64 {
+        let mps = self
+            .return_speed_mps
+            .map_or(speed_mps, |r| r.min(speed_mps));
+        d_m / mps.max(0.1)
     }
 
     /// Feasibility of a follower for a coalition centred at `centre`.

@@ -95,7 +95,6 @@ mod tests {
                 leader_loiter_radius_m: 80.0,
                 takeoff_deadline_s: 60.0,
                 separation_m: sep,
-                return_speed_mps: 10.0,
             };
             let top = crate::drone::layers::top_leader_alt_m(&flight, 64);
             let ceiling = ceiling_m(flight.leader_alt_m);

@@ -95,9 +95,6 @@ pub struct Flight {
     pub takeoff_deadline_s: f64,
     /// Height between altitude bands, metres ([`layers`]).
     pub separation_m: f64,
-    /// The ground speed a follower's return to launch flies at, m/s: what
-    /// its flight home is reckoned at ([`replace::home_s`]).
-    pub return_speed_mps: f64,
 }
 
 impl Flight {
@@ -111,7 +108,6 @@ impl Flight {
             leader_loiter_radius_m: mission.leaders.loiter_radius_m,
             takeoff_deadline_s: f.takeoff_deadline_s,
             separation_m: f.separation_m,
-            return_speed_mps: f.follower_autopilot.return_speed_mps(),
         }
     }
 }
@@ -129,7 +125,6 @@ impl Flight {
             leader_loiter_radius_m: 80.0,
             takeoff_deadline_s: 60.0,
             separation_m: 15.0,
-            return_speed_mps: 10.0,
         }
     }
 }
@@ -415,7 +410,6 @@ impl Drone {
                 self.leave_if_low(left, self.origin.to_local(lat, lon), now);
             }
         }
-        self.relief_descends();
         let (Machinery::Follower(m), Some(full), None) =
             (&mut self.machine, self.endurance_s, self.station)
         else {
@@ -458,6 +452,8 @@ impl Drone {
     /// Timers due at `now`.
     pub fn handle_timeout(&mut self, now: Time) {
         self.last_now = now;
+        // A relief waiting for the sector's band to clear (`band_taken`).
+        self.relief_descends();
         match &mut self.machine {
             Machinery::Leader(m) => {
                 m.handle_timeout(now);
@@ -577,8 +573,7 @@ impl Drone {
                 r.reliefs.contains_key(&s) || r.reliefs.values().any(|x| x.recruit == Some(j))
             };
             let wanted = roster.members.iter().find(|&(&j, m)| {
-                !busy(j, m.sector, roster)
-                    && replace::relief_due(co, &self.flight, &self.pads, j, m, now)
+                !busy(j, m.sector, roster) && replace::relief_due(co, &self.pads, j, m, now)
             });
             if let Some((&j, m)) = wanted {
                 tracing::info!(
@@ -802,18 +797,32 @@ impl Drone {
     /// separation of the band. A follower arriving then waits in the
     /// relief band ([`Drone::relief_descends`]).
     fn band_taken(&self, a: &Assign) -> bool {
-        let radius = if a.orbit_radius_m > 0.0 {
-            a.orbit_radius_m as f64
-        } else {
-            self.orbit_radius_m
-        };
         let sep = self.flight.separation_m;
-        let within_m = radius + 2.0 * sep + replace::LEAVE_CLEAR_M;
+        let within_m = self.orbit_radius(a) + 2.0 * sep + replace::LEAVE_CLEAR_M;
         let centre = Vec2::new(a.x_m as f64, a.y_m as f64);
         let band = self.station_alt_m(a);
         self.heard
             .in_band_near(self.addr(), centre, within_m, band, sep, self.last_now)
             .is_some()
+    }
+
+    /// The radius of `a`'s orbit: its assignment's, or the mission's.
+    fn orbit_radius(&self, a: &Assign) -> f64 {
+        if a.orbit_radius_m > 0.0 {
+            a.orbit_radius_m as f64
+        } else {
+            self.orbit_radius_m
+        }
+    }
+
+    /// The band a follower orbits `a` in: the relief band while it waits
+    /// there, else its station's.
+    fn orbit_alt_m(&self, a: &Assign) -> f64 {
+        if self.in_relief_band {
+            self.relief_alt_m(a)
+        } else {
+            self.station_alt_m(a)
+        }
     }
 
     /// A follower's band for its station ([`layers`]).
@@ -865,20 +874,11 @@ impl Drone {
                 let (lat, lon) = self.origin.to_wgs84(Vec2::new(a.x_m as f64, a.y_m as f64));
                 // A relief waits in the relief band while the member it
                 // relieves still holds the sector (`replace::Relief`).
-                let alt_m = if self.in_relief_band {
-                    self.relief_alt_m(&a)
-                } else {
-                    self.station_alt_m(&a)
-                };
                 Some(Intent::Orbit {
                     lat,
                     lon,
-                    alt_m,
-                    radius_m: if a.orbit_radius_m > 0.0 {
-                        a.orbit_radius_m as f64
-                    } else {
-                        self.orbit_radius_m
-                    },
+                    alt_m: self.orbit_alt_m(&a),
+                    radius_m: self.orbit_radius(&a),
                     speed_mps: self.flight.orbit_speed_mps,
                     clockwise: true,
                 })

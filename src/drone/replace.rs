@@ -61,13 +61,14 @@ pub struct Relief {
 /// (follower `j` of the fire report's `pads`) at `now`: in a watch of
 /// stints (`fleet.min_stint_s`), when the member must leave before the
 /// mission ends and its time on station left (before it keeps
-/// [`RETURN_RESERVE`] of its flight time and its flight home, [`home_s`])
-/// is down to
-/// what a relief needs: [`RELIEF_LEAD_S`] and the median transit to the
-/// sector point from the pads.
+/// [`RETURN_RESERVE`] of its flight time and its flight home,
+/// [`Requirement::home_s`]) is down to what a relief needs:
+/// [`RELIEF_LEAD_S`] and the median transit to the sector point from the
+/// pads.
+///
+/// [`Requirement::home_s`]: crate::coalition::value::Requirement::home_s
 pub fn relief_due(
     co: &Coalition,
-    flight: &super::Flight,
     pads: &[crate::model::Follower],
     j: usize,
     member: &Member,
@@ -85,7 +86,10 @@ pub fn relief_due(
     let mut transits: Vec<f64> = pads.iter().map(transit).collect();
     transits.sort_by(f64::total_cmp);
     let median = transits[transits.len() / 2];
-    let on_station_s = left - home_s(flight, pad, point.pos) - RETURN_RESERVE * pad.flight_time_s;
+    let home_s = co
+        .requirement
+        .home_s((point.pos - pad.pos).norm(), pad.speed_mps);
+    let on_station_s = left - home_s - RETURN_RESERVE * pad.flight_time_s;
     let mission_left_s = co.requirement.mission_time_s - now.secs();
     on_station_s < mission_left_s && on_station_s <= RELIEF_LEAD_S + median
 }
@@ -228,11 +232,7 @@ impl Drone {
             return;
         };
         let centre = Vec2::new(a.x_m as f64, a.y_m as f64);
-        let radius = if a.orbit_radius_m > 0.0 {
-            a.orbit_radius_m as f64
-        } else {
-            self.orbit_radius_m
-        };
+        let radius = self.orbit_radius(&a);
         let towards = self
             .pads
             .get(j)
@@ -241,11 +241,7 @@ impl Drone {
             .map_or(Vec2::new(0.0, -1.0), |d| d / d.norm());
         let out = centre + towards * (radius + self.flight.separation_m + LEAVE_CLEAR_M);
         let (lat, lon) = self.origin.to_wgs84(out);
-        let alt_m = if self.in_relief_band {
-            self.relief_alt_m(&a)
-        } else {
-            self.station_alt_m(&a)
-        };
+        let alt_m = self.orbit_alt_m(&a);
         self.in_relief_band = false;
         self.clearing_orbit = true;
         self.intents.push(crate::autopilot::Intent::GoTo {
@@ -269,19 +265,12 @@ impl Drone {
 /// leaving its orbit flies before it comes down, metres.
 pub const LEAVE_CLEAR_M: f64 = 10.0;
 
-/// Seconds follower `pad` needs to fly home from `from`: at its return
-/// to launch's speed ([`super::Flight::return_speed_mps`]) or its own
-/// cruise speed, whichever is lower.
-pub fn home_s(flight: &super::Flight, pad: &crate::model::Follower, from: Vec2) -> f64 {
-    let speed = flight.return_speed_mps.min(pad.speed_mps).max(0.1);
-    (from - pad.pos).norm() / speed
-}
-
 impl Drone {
     /// In a watch of stints (`fleet.min_stint_s`), a member orbiting its
-    /// sector whose battery is down to its flight home ([`home_s`]) and
-    /// its reserve ([`RETURN_RESERVE`] of its full flight time) leaves
-    /// whether its relief came or not: waiting longer, it would reach the
+    /// sector whose battery is down to its flight home
+    /// ([`crate::coalition::value::Requirement::home_s`]) and its reserve
+    /// ([`RETURN_RESERVE`] of its full flight time) leaves whether its
+    /// relief came or not: waiting longer, it would reach the
     /// autopilot's low-battery failsafe far from home and come down on the
     /// way. It leaves as a relieved member does ([`Drone::leave_orbit`]);
     /// its leader sees it return and recruits for the sector. A relief
@@ -294,17 +283,21 @@ impl Drone {
         else {
             return false;
         };
-        let watch = self
+        let Some(req) = self
             .coalitions
             .get(a.leader as usize)
-            .is_some_and(|c| c.requirement.min_stint_s.is_some());
-        if !watch || !self.airborne || self.phase != Phase::Orbiting || self.in_relief_band {
+            .map(|c| &c.requirement)
+            .filter(|r| r.min_stint_s.is_some())
+        else {
+            return false;
+        };
+        if !self.airborne || self.phase != Phase::Orbiting || self.in_relief_band {
             return false;
         }
         let Some(pad) = self.pads.get(j) else {
             return false;
         };
-        let home_s = home_s(&self.flight, pad, pos);
+        let home_s = req.home_s((pos - pad.pos).norm(), pad.speed_mps);
         if left_s > home_s + RETURN_RESERVE * full {
             return false;
         }
