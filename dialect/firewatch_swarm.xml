@@ -179,6 +179,19 @@
       <field type="uint8_t" name="sector">Sector index within the coalition; 255 for none.</field>
       <field type="uint8_t" name="phase" enum="FW_PHASE">Mission phase.</field>
       <field type="uint8_t" name="leader_system">System id of its coalition's leader (its own for a leader); 0 for none.</field>
+      <extensions/>
+      <field type="int16_t[5]" name="held_east" units="m">Clearance (docs/separation.md): the chain of points of the air space the drone holds, east of its position (lat, lon above). Entries past held_points are 0.</field>
+      <field type="int16_t[5]" name="held_north" units="m">North of its position, of each point the drone holds.</field>
+      <field type="int16_t[5]" name="held_up" units="dm">Height above home of each point the drone holds.</field>
+      <field type="uint16_t[5]" name="held_slack" units="dm">How far the drone may stray horizontally around each point it holds (a leg: the larger of its ends').</field>
+      <field type="uint8_t" name="held_hold" units="dm">How far it may stray vertically from the heights of the chain it holds.</field>
+      <field type="uint8_t" name="held_points">Points of the chain the drone holds: 0 when it holds none (on the ground), 1 for a hover, up to 5.</field>
+      <field type="int16_t[5]" name="pending_east" units="m">The chain of points of the air space the drone asks for (its next move, not yet cleared), east of its position.</field>
+      <field type="int16_t[5]" name="pending_north" units="m">North of its position, of each point it asks for.</field>
+      <field type="int16_t[5]" name="pending_up" units="dm">Height above home of each point it asks for.</field>
+      <field type="uint16_t[5]" name="pending_slack" units="dm">How far it may stray horizontally around each point it asks for.</field>
+      <field type="uint8_t" name="pending_hold" units="dm">How far it may stray vertically from the heights of the chain it asks for.</field>
+      <field type="uint8_t" name="pending_points">Points of the chain the drone asks for: 0 when it asks for nothing.</field>
     </message>
     <message id="44009" name="FW_ROSTER">
       <description>A leader's list of its members, broadcast to them, so that the member with the longest remaining battery can take over if the leader fails. Entries past `count` are 0.</description>

@@ -161,6 +161,7 @@ fn frames() -> Vec<(MavHeader, SwarmMessage)> {
             sector: 3,
             phase: FwPhase::FW_PHASE_FAILED,
             leader_system: 2,
+            ..Default::default()
         }),
     ));
     v.push((
@@ -386,6 +387,7 @@ fn pymavlink_and_rust_read_each_others_signed_swarm_frames() {
             sector: 255,
             phase: FwPhase::FW_PHASE_LOITERING,
             leader_system: 0,
+            ..Default::default()
         })
     );
     assert_eq!(

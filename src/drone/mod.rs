@@ -11,6 +11,7 @@
 //! coalition nobody leads ([`orphan`]); a follower on a new battery
 //! rejoins as a spare ([`rejoin`]).
 
+pub mod clearance;
 pub mod fence;
 pub mod launch;
 pub mod layers;

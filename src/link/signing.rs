@@ -535,6 +535,7 @@ mod tests {
             sector: 3,
             phase: FwPhase::FW_PHASE_ORBITING,
             leader_system: 2,
+            ..Default::default()
         })
     }
 

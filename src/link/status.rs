@@ -7,6 +7,7 @@ use super::dialect::{FwPhase, FwRole, FW_STATUS_DATA};
 use super::swarm::SwarmIds;
 use crate::coalition::protocol::Addr;
 use crate::coalition::Instance;
+use crate::drone::clearance::{Point, Reservation};
 use crate::drone::{Phase, Role, Status};
 use crate::model::Vec2;
 
@@ -47,7 +48,110 @@ pub fn to_wire(s: &Status, inst: &Instance, ids: &SwarmIds, now: f64) -> FW_STAT
             Some(k) => ids.system_id(Addr::Leader(k as u16)).unwrap_or(0),
             None => 0,
         },
+        ..Default::default()
     }
+}
+
+/// Quantisation of a reservation's points on the wire (whole metres east
+/// and north of the sender): a receiver adds this much to its slack.
+pub const RESERVATION_ROUNDING_M: f64 = 1.0;
+
+/// One reservation's fields of an FW_STATUS.
+struct Chain<'a> {
+    east: &'a mut [i16; 5],
+    north: &'a mut [i16; 5],
+    up: &'a mut [i16; 5],
+    slack: &'a mut [u16; 5],
+    hold: &'a mut u8,
+    points: &'a mut u8,
+}
+
+impl Chain<'_> {
+    fn put(self, r: Option<&Reservation>, at: Vec2) {
+        let Some(r) = r else { return };
+        let sat = |x: f64| x.round().clamp(i16::MIN as f64, i16::MAX as f64) as i16;
+        for (i, p) in r.points().iter().enumerate().take(5) {
+            self.east[i] = sat(p.xy.x - at.x);
+            self.north[i] = sat(p.xy.y - at.y);
+            self.up[i] = sat(p.alt_m * 10.0);
+            // Rounded up, so that the receiver never reckons less slack.
+            self.slack[i] = (p.slack_m * 10.0).ceil().clamp(0.0, u16::MAX as f64) as u16;
+        }
+        *self.hold = (r.hold_m * 10.0).ceil().clamp(0.0, u8::MAX as f64) as u8;
+        *self.points = r.points().len().min(5) as u8;
+    }
+}
+
+/// Put what the sender holds and asks for ([`crate::drone::clearance`])
+/// into `w`, its points relative to the position `w` reports (`origin`:
+/// the mission's frame).
+pub fn put_reservations(
+    w: &mut FW_STATUS_DATA,
+    held: Option<&Reservation>,
+    pending: Option<&Reservation>,
+    origin: &crate::model::GeoOrigin,
+) {
+    let at = origin.to_local(w.lat as f64 / 1e7, w.lon as f64 / 1e7);
+    Chain {
+        east: &mut w.held_east,
+        north: &mut w.held_north,
+        up: &mut w.held_up,
+        slack: &mut w.held_slack,
+        hold: &mut w.held_hold,
+        points: &mut w.held_points,
+    }
+    .put(held, at);
+    Chain {
+        east: &mut w.pending_east,
+        north: &mut w.pending_north,
+        up: &mut w.pending_up,
+        slack: &mut w.pending_slack,
+        hold: &mut w.pending_hold,
+        points: &mut w.pending_points,
+    }
+    .put(pending, at);
+}
+
+/// What an FW_STATUS says its sender holds and asks for, in `origin`'s
+/// frame; nothing without a position.
+pub fn reservations(
+    w: &FW_STATUS_DATA,
+    origin: &crate::model::GeoOrigin,
+) -> (Option<Reservation>, Option<Reservation>) {
+    if w.lat == 0 && w.lon == 0 {
+        return (None, None);
+    }
+    let at = origin.to_local(w.lat as f64 / 1e7, w.lon as f64 / 1e7);
+    let chain = |e: &[i16; 5], n: &[i16; 5], u: &[i16; 5], slack: &[u16; 5], hold: u8, k: u8| {
+        if k == 0 {
+            return None;
+        }
+        let pts: Vec<Point> = (0..(k as usize).min(5))
+            .map(|i| {
+                Point::new(at + Vec2::new(e[i] as f64, n[i] as f64), u[i] as f64 / 10.0)
+                    .with_slack(slack[i] as f64 / 10.0 + RESERVATION_ROUNDING_M)
+            })
+            .collect();
+        Some(Reservation::new(&pts, hold as f64 / 10.0))
+    };
+    (
+        chain(
+            &w.held_east,
+            &w.held_north,
+            &w.held_up,
+            &w.held_slack,
+            w.held_hold,
+            w.held_points,
+        ),
+        chain(
+            &w.pending_east,
+            &w.pending_north,
+            &w.pending_up,
+            &w.pending_slack,
+            w.pending_hold,
+            w.pending_points,
+        ),
+    )
 }
 
 /// The status in an FW_STATUS from system `sysid` of a fleet of

@@ -31,9 +31,12 @@ use mavlink::MavHeader;
 use crate::autopilot::{Adapter, Event};
 use crate::coalition::instance::Instance;
 use crate::coalition::protocol::{Addr, Time, Timing};
+use crate::drone::clearance::{path, Clearance, Point};
 use crate::drone::{Drone, Flight, Role, Status};
 use crate::link::signing::{Key, Timestamp};
 use crate::link::swarm::{AddrError, SwarmIds, COMPANION_COMPONENT};
+use crate::model::separation::AIRBORNE_M;
+use crate::model::Vec2;
 use swarm::{FleetShape, SwarmCounters, SwarmEndpoint, SwarmIn};
 
 /// How often a companion reports its status, simulated seconds.
@@ -101,6 +104,10 @@ pub struct Companion {
     fence_sent: bool,
     /// The drone holding this one's launch, as last logged.
     launch_holder: Option<Addr>,
+    /// What the vehicle may fly ([`crate::drone::clearance`]).
+    clearance: Clearance,
+    /// A plane's loiter radius, metres.
+    loiter_radius_m: f64,
 }
 
 impl Companion {
@@ -133,6 +140,8 @@ impl Companion {
             leader_alt_m: cfg.flight.leader_alt_m,
             fence_sent: false,
             launch_holder: None,
+            clearance: Clearance::new(sysid, cfg.flight.separation_m),
+            loiter_radius_m: cfg.flight.leader_loiter_radius_m,
         };
         c.sync_clock(now, stamp);
         Ok(c)
@@ -194,11 +203,20 @@ impl Companion {
                     station,
                     position,
                     point,
+                    sysid,
+                    wire,
                 } => {
                     self.drone.handle_status(from, phase, battery_s, station, t);
                     if let Some(p) = position {
                         self.drone.heard_at(from, p, phase, point, t);
                     }
+                    let origin = &self.instance.scenario.origin;
+                    let (held, pending) = crate::link::status::reservations(&wire, origin);
+                    let at =
+                        position.map(|(lat, lon, alt)| Point::new(origin.to_local(lat, lon), alt));
+                    let airborne = at.is_some_and(|p| p.alt_m > AIRBORNE_M);
+                    self.clearance
+                        .heard(sysid, at, airborne, held, pending, now);
                 }
                 SwarmIn::Roster { from, roster } => self.drone.handle_roster(from, &roster, t),
                 // A new fire: the zones below the overlap move
@@ -222,6 +240,7 @@ impl Companion {
     pub fn poll_timeout(&self) -> Option<f64> {
         [
             Some(self.next_status),
+            self.clearance.poll_timeout(),
             self.adapter.poll_timeout(),
             self.drone.poll_timeout().map(|t| t.secs()),
         ]
@@ -299,6 +318,58 @@ impl Companion {
         self.adapter.hold_launch(holder.is_some());
     }
 
+    /// The vehicle's position and home, local metres in the mission's
+    /// frame (home where the vehicle is until it reports one).
+    fn where_(&self) -> Option<(Point, Vec2)> {
+        let origin = &self.instance.scenario.origin;
+        let st = self.adapter.state();
+        let p = st
+            .position
+            .as_ref()
+            .filter(|p| (p.lat, p.lon) != (0.0, 0.0))?;
+        let at = Point::new(origin.to_local(p.lat, p.lon), p.rel_alt_m);
+        let home = st
+            .home
+            .map(|h| origin.to_local(h.lat, h.lon))
+            .unwrap_or(at.xy);
+        Some((at, home))
+    }
+
+    /// Intents through the clearance ([`crate::drone::clearance`]): the
+    /// one cleared goes to the adapter.
+    fn clear(&mut self, now: f64) {
+        let Some((at, home)) = self.where_() else {
+            return;
+        };
+        let Some(family) = self.adapter.state().family else {
+            return;
+        };
+        let airborne = at.alt_m > AIRBORNE_M;
+        self.clearance.flown(at, airborne);
+        let origin = self.instance.scenario.origin;
+        let loiter_radius_m = self.loiter_radius_m;
+        let before = self.clearance.waiting();
+        let slack = path::slack_of(family);
+        let cleared = self
+            .clearance
+            .poll(now, at, airborne, slack, |intent, from| {
+                let ctx = path::Context {
+                    family,
+                    from,
+                    home,
+                    loiter_radius_m,
+                };
+                path::reservation(intent, &ctx, &origin, airborne)
+            });
+        let sysid = self.sysid;
+        if let Some(intent) = cleared {
+            tracing::info!(sysid, t = now, ?intent, "intent cleared");
+            self.adapter.command(intent, now);
+        } else if let Some(w) = self.clearance.waiting().filter(|w| Some(*w) != before) {
+            tracing::debug!(sysid, t = now, wait = ?w, "intent waits for clearance");
+        }
+    }
+
     /// Timers, then vehicle events into the drone, intents into the
     /// adapter, and what they send.
     fn step(&mut self, now: f64) {
@@ -322,9 +393,10 @@ impl Companion {
             self.drone.handle_vehicle(&ev);
         }
         while let Some(intent) = self.drone.poll_intent() {
-            tracing::info!(sysid, ?intent, "intent");
-            self.adapter.command(intent, now);
+            tracing::debug!(sysid, ?intent, "intent asked for");
+            self.clearance.ask(intent, now);
         }
+        self.clear(now);
         while let Some(msg) = self.adapter.poll_transmit() {
             let header = MavHeader {
                 system_id: sysid as _,
@@ -344,7 +416,8 @@ impl Companion {
         if now >= self.next_status {
             self.next_status = now + STATUS_EVERY_S;
             let status = self.status();
-            self.swarm.send_status(&status, &self.instance, now, ts);
+            self.swarm
+                .send_status(&status, &self.clearance, &self.instance, now, ts);
             if self.statuses.len() == STATUS_BACKLOG {
                 self.statuses.pop_front();
             }

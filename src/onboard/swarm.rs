@@ -34,6 +34,7 @@ use mavlink::MavHeader;
 
 use crate::coalition::instance::Instance;
 use crate::coalition::protocol::{Addr, Message, Transmit, ALL_LEADERS};
+use crate::drone::clearance::Clearance;
 use crate::drone::succession::RosterMsg;
 use crate::drone::{Phase, Status};
 use crate::link::dialect::SwarmMessage;
@@ -64,6 +65,11 @@ pub enum SwarmIn {
         position: Option<(f64, f64, f64)>,
         /// Its sector point (or a leader's centre): latitude, longitude.
         point: Option<(f64, f64)>,
+        /// Its system id.
+        sysid: u8,
+        /// The frame, for what it holds and asks for
+        /// ([`crate::link::status::reservations`]).
+        wire: Box<crate::link::dialect::FW_STATUS_DATA>,
     },
     /// A leader's roster, news to this endpoint (a newer epoch, or the
     /// acting leader's own repeat).
@@ -400,8 +406,23 @@ impl SwarmEndpoint {
 
     /// Queue this companion's FW_STATUS at simulated time `now`, signed at
     /// `ts`.
-    pub fn send_status(&mut self, s: &Status, inst: &Instance, now: f64, ts: Timestamp) {
-        let w = status::to_wire(s, inst, &self.ids, now);
+    /// What the drone holds and asks for ([`crate::drone::clearance`]) go
+    /// with it.
+    pub fn send_status(
+        &mut self,
+        s: &Status,
+        clearance: &Clearance,
+        inst: &Instance,
+        now: f64,
+        ts: Timestamp,
+    ) {
+        let mut w = status::to_wire(s, inst, &self.ids, now);
+        status::put_reservations(
+            &mut w,
+            clearance.held(),
+            clearance.pending(),
+            &inst.scenario.origin,
+        );
         self.queue(&SwarmMessage::FW_STATUS(w), ts);
     }
 
@@ -536,6 +557,8 @@ impl SwarmEndpoint {
                     position: fix(st.lat, st.lon)
                         .map(|(lat, lon)| (lat, lon, st.relative_alt as f64 * 1e-3)),
                     point: fix(st.sector_lat, st.sector_lon),
+                    sysid: source,
+                    wire: Box::new(st.clone()),
                 })
             }
             SwarmMessage::FW_ROSTER(w) => {
