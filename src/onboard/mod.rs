@@ -32,7 +32,7 @@ use crate::autopilot::{Adapter, Event};
 use crate::coalition::instance::Instance;
 use crate::coalition::protocol::{Addr, Time, Timing};
 use crate::drone::clearance::{path, Clearance, Point};
-use crate::drone::{Drone, Flight, Role, Status};
+use crate::drone::{Drone, Flight, Phase, Role, Status};
 use crate::link::signing::{Key, Timestamp};
 use crate::link::swarm::{AddrError, SwarmIds, COMPANION_COMPONENT};
 use crate::model::separation::AIRBORNE_M;
@@ -83,6 +83,17 @@ pub fn addr_of(role: Role) -> Addr {
         Role::Leader(k) => Addr::Leader(k as u16),
         Role::Follower(j) => Addr::Follower(j as u16),
     }
+}
+
+/// The heights a follower's blocked transit may detour at: every
+/// follower band and the return band ([`crate::drone::layers`]).
+fn detour_alts(flight: &Flight) -> Vec<f64> {
+    let bands = crate::drone::layers::bands(flight);
+    let mut alts: Vec<f64> = (0..bands)
+        .map(|b| flight.follower_alt_m + b as f64 * flight.separation_m)
+        .collect();
+    alts.extend(crate::drone::layers::return_alt_m(flight));
+    alts
 }
 
 /// One drone's companion, sans IO.
@@ -140,7 +151,8 @@ impl Companion {
             leader_alt_m: cfg.flight.leader_alt_m,
             fence_sent: false,
             launch_holder: None,
-            clearance: Clearance::new(sysid, cfg.flight.separation_m),
+            clearance: Clearance::new(sysid, cfg.flight.separation_m)
+                .with_detours(detour_alts(&cfg.flight)),
             loiter_radius_m: cfg.flight.leader_loiter_radius_m,
         };
         c.sync_clock(now, stamp);
@@ -215,8 +227,9 @@ impl Companion {
                     let at =
                         position.map(|(lat, lon, alt)| Point::new(origin.to_local(lat, lon), alt));
                     let airborne = at.is_some_and(|p| p.alt_m > AIRBORNE_M);
+                    let lost = phase == Phase::Failed && held.is_none();
                     self.clearance
-                        .heard(sysid, at, airborne, held, pending, now);
+                        .heard(sysid, at, airborne, held, pending, lost, now);
                 }
                 SwarmIn::Roster { from, roster } => self.drone.handle_roster(from, &roster, t),
                 // A new fire: the zones below the overlap move
@@ -350,17 +363,20 @@ impl Companion {
         let loiter_radius_m = self.loiter_radius_m;
         let before = self.clearance.waiting();
         let slack = path::slack_of(family);
-        let cleared = self
-            .clearance
-            .poll(now, at, airborne, slack, |intent, from| {
-                let ctx = path::Context {
-                    family,
-                    from,
-                    home,
-                    loiter_radius_m,
-                };
-                path::reservation(intent, &ctx, &origin, airborne)
-            });
+        let ctx = |from| path::Context {
+            family,
+            from,
+            home,
+            loiter_radius_m,
+        };
+        let cleared = self.clearance.poll(
+            now,
+            at,
+            airborne,
+            slack,
+            |intent, from| path::reservation(intent, &ctx(from), &origin, airborne),
+            |intent, from, alt| path::detour(intent, &ctx(from), &origin, alt),
+        );
         let sysid = self.sysid;
         if let Some(intent) = cleared {
             tracing::info!(sysid, t = now, ?intent, "intent cleared");
@@ -383,14 +399,28 @@ impl Companion {
         while let Some(ev) = self.adapter.poll_event() {
             tracing::debug!(sysid, ?ev, "vehicle event");
             match &ev {
-                Event::Lost => tracing::warn!(sysid, "autopilot silent for 3 s"),
+                Event::Lost => {
+                    tracing::warn!(sysid, "autopilot silent for 3 s");
+                    self.clearance.vehicle_lost();
+                }
                 Event::FenceUploaded => tracing::info!(sysid, "fence uploaded and enabled"),
                 Event::FenceFailed(e) => {
                     tracing::warn!(sysid, error = %e, "the autopilot has no fence from this companion")
                 }
                 _ => {}
             }
-            self.drone.handle_vehicle(&ev);
+            match ev {
+                // A detour's leg ended: the next one, unseen by the drone.
+                Event::Arrived if self.clearance.asking() => {
+                    if let Some(leg) = self.clearance.next_leg() {
+                        tracing::debug!(sysid, ?leg, "detour goes on");
+                        self.adapter.command(leg, now);
+                    }
+                }
+                // Of an intent before the one the drone now waits for.
+                Event::Orbiting if self.clearance.asking() => {}
+                _ => self.drone.handle_vehicle(&ev),
+            }
         }
         while let Some(intent) = self.drone.poll_intent() {
             tracing::debug!(sysid, ?intent, "intent asked for");

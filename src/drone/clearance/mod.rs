@@ -45,8 +45,11 @@
 //! that do not conflict is a separation from every other
 //! ([`shape`]). What it assumes: every drone hears every other within
 //! [`SILENT_S`] while both fly, and every vehicle stays within its
-//! reservation's slack (its autopilot flies what it was told; a failsafe
-//! its autopilot takes on its own is outside the construction, a fault).
+//! reservation's slack (its autopilot flies what it was told). Outside the
+//! construction, as faults: a failsafe an autopilot takes on its own, and
+//! a vehicle whose companion no longer hears it (its drone reports FAILED
+//! and holds nothing, and the others stop counting it: a vehicle that
+//! went silent has crashed or is flying its own failsafe home).
 //!
 //! docs/separation.md gives the whole argument with the figures.
 
@@ -76,6 +79,10 @@ pub const UNRESERVED_SLACK_M: f64 = 50.0;
 /// come in, seconds.
 pub const LOOK_EVERY_S: f64 = 0.5;
 
+/// How long a go-to waits on what another drone holds before it looks
+/// for a detour at another height, seconds.
+pub const DETOUR_AFTER_S: f64 = 5.0;
+
 /// A leg counts as flown once the vehicle is this close to its end, metres.
 pub const LEG_DONE_M: f64 = 3.0;
 
@@ -99,6 +106,8 @@ struct Request {
     since: f64,
     /// Withdrawn in favour of this drone's request.
     yielded_to: Option<u8>,
+    /// Flown as a detour at this height ([`path::detour`]), if it is.
+    detour_alt_m: Option<f64>,
 }
 
 /// Why a request waits.
@@ -129,6 +138,10 @@ pub struct Clearance {
     waiting: Option<Wait>,
     /// When a waiting request is looked at again.
     next_look: f64,
+    /// Heights a blocked go-to may detour at ([`Clearance::with_detours`]).
+    detour_alts: Vec<f64>,
+    /// The go-tos of a detour still to fly, after the one under way.
+    route: std::collections::VecDeque<Intent>,
 }
 
 impl Clearance {
@@ -144,7 +157,31 @@ impl Clearance {
             was_airborne: false,
             waiting: None,
             next_look: 0.0,
+            detour_alts: Vec::new(),
+            route: Default::default(),
         }
+    }
+
+    /// A multicopter's go-to that what another drone holds keeps waiting
+    /// for [`DETOUR_AFTER_S`] may fly at one of `alts` instead, nearest
+    /// its own height first (the follower bands and the return band: a
+    /// transit that crosses another's in its band crosses it a band
+    /// above or below).
+    pub fn with_detours(mut self, alts: Vec<f64>) -> Clearance {
+        self.detour_alts = alts;
+        self
+    }
+
+    /// The next go-to of a detour once the vehicle arrived at the end of
+    /// the one before, if the detour goes on.
+    pub fn next_leg(&mut self) -> Option<Intent> {
+        self.route.pop_front()
+    }
+
+    /// True while the drone's latest intent has not reached the vehicle:
+    /// what the vehicle says it reached is of an earlier one.
+    pub fn asking(&self) -> bool {
+        self.request.is_some() || !self.route.is_empty()
     }
 
     /// The reservation the vehicle flies, less what it has flown.
@@ -173,10 +210,14 @@ impl Clearance {
             reservation: None,
             since: now,
             yielded_to: None,
+            detour_alt_m: None,
         });
     }
 
-    /// System `from` said at `now` where it is and what it holds and asks for.
+    /// System `from` said at `now` where it is and what it holds and asks
+    /// for; `lost` when it said its companion no longer hears its vehicle
+    /// (FAILED, holding nothing): it no longer counts (see the module).
+    #[allow(clippy::too_many_arguments)]
     pub fn heard(
         &mut self,
         from: u8,
@@ -184,9 +225,14 @@ impl Clearance {
         airborne: bool,
         held: Option<Reservation>,
         pending: Option<Reservation>,
+        lost: bool,
         now: f64,
     ) {
         if from == self.me {
+            return;
+        }
+        if lost {
+            self.heard.remove(&from);
             return;
         }
         self.heard.insert(
@@ -199,6 +245,13 @@ impl Clearance {
                 pending,
             },
         );
+    }
+
+    /// The companion no longer hears its vehicle: it can vouch for
+    /// nothing it holds, and what it asked for waits for the vehicle.
+    pub fn vehicle_lost(&mut self) {
+        self.held = None;
+        self.route.clear();
     }
 
     /// The vehicle is at `p`: what it has flown drops out of what it
@@ -245,6 +298,7 @@ impl Clearance {
         airborne: bool,
         (base_m, lag_m): (f64, f64),
         reckon: impl Fn(&Intent, Point) -> Option<Reservation>,
+        detour: impl Fn(&Intent, Point, f64) -> Option<(Reservation, Vec<Intent>)>,
     ) -> Option<Intent> {
         self.base_m = base_m;
         let mut req = self.request?;
@@ -266,13 +320,34 @@ impl Clearance {
                 }
             }
         }
-        let verdict = self.verdict(&mut req, now);
+        let mut verdict = self.verdict(&mut req, now);
+        if matches!(verdict, Err(Wait::Held(_)))
+            && req.detour_alt_m.is_none()
+            && now >= req.since + DETOUR_AFTER_S
+        {
+            if let Some(rest) = self.rest(p) {
+                let from = rest.with_slack(rest.slack_m + base_m + lag_m);
+                if let Some((alt, r)) = self.clear_detour(&req.intent, from, &detour) {
+                    req.reservation = Some(r);
+                    req.detour_alt_m = Some(alt);
+                    req.since = now;
+                    verdict = Err(Wait::Fresh(self.me));
+                }
+            }
+        }
         self.waiting = verdict.err();
         match verdict {
             Ok(()) => {
                 let start = p.with_slack(base_m + lag_m);
-                self.held = reckon(&req.intent, start).or(req.reservation);
                 self.request = None;
+                if let Some(alt) = req.detour_alt_m {
+                    if let Some((r, legs)) = detour(&req.intent, start, alt) {
+                        self.held = Some(r);
+                        self.route = legs.into();
+                        return self.route.pop_front();
+                    }
+                }
+                self.held = reckon(&req.intent, start).or(req.reservation);
                 Some(req.intent)
             }
             Err(_) => {
@@ -281,6 +356,29 @@ impl Clearance {
                 None
             }
         }
+    }
+
+    /// The first detour height whose route is clear of what every other
+    /// drone holds, with the route.
+    fn clear_detour(
+        &self,
+        intent: &Intent,
+        from: Point,
+        detour: &impl Fn(&Intent, Point, f64) -> Option<(Reservation, Vec<Intent>)>,
+    ) -> Option<(f64, Reservation)> {
+        let Intent::GoTo { alt_m, .. } = *intent else {
+            return None;
+        };
+        let mut alts = self.detour_alts.clone();
+        alts.sort_by(|a, b| (a - alt_m).abs().total_cmp(&(b - alt_m).abs()));
+        alts.into_iter().filter(|a| *a != alt_m).find_map(|a| {
+            let (r, _) = detour(intent, from, a)?;
+            let clear = self
+                .heard
+                .values()
+                .all(|h| h.held.is_none_or(|q| !q.conflicts(&r, self.separation_m)));
+            clear.then_some((a, r))
+        })
     }
 
     /// Rules 1 to 3 of the module for `req` at `now`.

@@ -155,6 +155,43 @@ pub fn reservation(
     Some(Reservation::new(&points, hold))
 }
 
+/// A multicopter's go-to flown at another height: straight up or down to
+/// `alt_m` where it starts, across at it, and to the go-to's own height
+/// over its target; with the go-tos that fly it, in order. `None` for
+/// anything but a multicopter's go-to.
+pub fn detour(
+    intent: &Intent,
+    ctx: &Context,
+    origin: &GeoOrigin,
+    alt_m: f64,
+) -> Option<(Reservation, Vec<Intent>)> {
+    let Intent::GoTo {
+        lat,
+        lon,
+        alt_m: to_alt,
+        speed_mps,
+    } = *intent
+    else {
+        return None;
+    };
+    if ctx.family == Family::ArduPlane {
+        return None;
+    }
+    let (base, _) = slack_of(ctx.family);
+    let f = ctx.from;
+    let to = origin.to_local(lat, lon);
+    let pt = |xy: Vec2, alt: f64| Point::new(xy, alt).with_slack(base);
+    let r = Reservation::new(&[f, pt(f.xy, alt_m), pt(to, alt_m), pt(to, to_alt)], 0.0);
+    let (flat, flon) = origin.to_wgs84(f.xy);
+    let go = |lat: f64, lon: f64, alt_m: f64| Intent::GoTo {
+        lat,
+        lon,
+        alt_m,
+        speed_mps,
+    };
+    Some((r, vec![go(flat, flon, alt_m), go(lat, lon, alt_m), *intent]))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

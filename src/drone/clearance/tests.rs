@@ -42,7 +42,7 @@ impl Sim {
             .collect();
         for (_, c, _, _) in &mut self.drones {
             for &(id, p, held, pending) in &said {
-                c.heard(id, Some(p), p.alt_m > 3.0, held, pending, now);
+                c.heard(id, Some(p), p.alt_m > 3.0, held, pending, false, now);
             }
         }
     }
@@ -55,15 +55,20 @@ impl Sim {
             let (at, home) = (*p, *home);
             let airborne = at.alt_m > 3.0;
             let slack = path::slack_of(Family::ArduCopter);
-            if let Some(intent) = c.poll(now, at, airborne, slack, |intent, from| {
-                let ctx = Context {
-                    family: Family::ArduCopter,
-                    from,
-                    home,
-                    loiter_radius_m: 80.0,
-                };
-                path::reservation(intent, &ctx, &origin, airborne)
-            }) {
+            let ctx = |from| Context {
+                family: Family::ArduCopter,
+                from,
+                home,
+                loiter_radius_m: 80.0,
+            };
+            if let Some(intent) = c.poll(
+                now,
+                at,
+                airborne,
+                slack,
+                |intent, from| path::reservation(intent, &ctx(from), &origin, airborne),
+                |intent, from, alt| path::detour(intent, &ctx(from), &origin, alt),
+            ) {
                 out.push((i, intent));
             }
         }
