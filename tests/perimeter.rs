@@ -131,13 +131,6 @@ fn each_bad_perimeter_stops_with_what_and_where() {
             "feature 1: the exterior ring has 3 positions; a ring needs at least 4",
         ),
         (
-            "bow tie",
-            Some(fc(
-                r#"{"type":"Polygon","coordinates":[[[-111.6,35.1],[-111.5,35.2],[-111.5,35.1],[-111.6,35.2],[-111.6,35.1]]]}"#,
-            )),
-            "feature 1: not a valid polygon: exterior ring has a self-intersection",
-        ),
-        (
             "swapped",
             Some(fc(
                 r#"{"type":"MultiPolygon","coordinates":[[[[35.1,-111.6],[35.1,-111.5],[35.2,-111.5],[35.1,-111.6]]]]}"#,

@@ -214,14 +214,6 @@ fn a_missing_or_malformed_perimeter_exits_2_naming_it() {
     let key = key_file(&dir);
     // Nothing listens there: the command must stop before sending.
     let swarm = "127.0.0.1:9";
-    let bow_tie = dir.join("bow-tie.geojson");
-    std::fs::write(
-        &bow_tie,
-        r#"{"type":"FeatureCollection","features":[
-          {"type":"Feature","properties":{},"geometry":{"type":"Polygon","coordinates":[[[-111.7,35.1],[-111.6,35.1],[-111.6,35.2],[-111.7,35.1]]]}},
-          {"type":"Feature","properties":{},"geometry":{"type":"Polygon","coordinates":[[[-111.6,35.1],[-111.5,35.2],[-111.5,35.1],[-111.6,35.2],[-111.6,35.1]]]}}]}"#,
-    )
-    .unwrap();
     let not_json = dir.join("not-json.geojson");
     std::fs::write(&not_json, "{\"type\": [").unwrap();
     let cases = [
@@ -230,10 +222,9 @@ fn a_missing_or_malformed_perimeter_exits_2_naming_it() {
             "missing.geojson: cannot read the fire perimeter",
         ),
         (
-            bow_tie,
-            "bow-tie.geojson: feature 1: not a valid polygon: exterior ring has a self-intersection",
+            not_json,
+            "not-json.geojson:1:10: the fire perimeter is not JSON",
         ),
-        (not_json, "not-json.geojson:1:10: the fire perimeter is not JSON"),
     ];
     for (file, want) in cases {
         let out = firewatch()

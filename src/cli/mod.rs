@@ -118,6 +118,14 @@ enum CliError {
     Other(#[from] anyhow::Error),
 }
 
+/// Tell each repair the mission's perimeter needed (a warning was logged
+/// for each as the file was read; this is the command's own account).
+fn tell_repairs(mission: &Mission) {
+    for r in &mission.area.repairs {
+        println!("perimeter repaired: {r}");
+    }
+}
+
 /// Run the command line; the process exit code.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();

@@ -31,6 +31,7 @@ struct PlanJson<'a> {
 
 pub(super) fn run(a: PlanArgs) -> Result<(), CliError> {
     let mission = a.common.load()?;
+    super::tell_repairs(&mission);
     let seed = a.common.seed.unwrap_or(mission.mission.seed);
     let out = a
         .common

@@ -45,6 +45,7 @@ pub struct RunArgs {
 
 pub(super) fn run_cmd(a: RunArgs) -> Result<(), CliError> {
     let mission = Mission::load(&a.mission)?;
+    super::tell_repairs(&mission);
     let f = &mission.fleet;
     let speedup = a.speedup.unwrap_or(f.speedup);
     if !(speedup > 0.0 && speedup.is_finite()) {

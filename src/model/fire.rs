@@ -58,25 +58,50 @@ impl FireZone {
 
     /// A reported perimeter (x longitude, y latitude, degrees) in the local
     /// frame of `origin`; exterior rings turned counter-clockwise, holes
-    /// clockwise.
+    /// clockwise. Longitudes are taken within 180 degrees of the origin's,
+    /// so a perimeter across the antimeridian (wrapped or continued past
+    /// 180) lies where it burns. A perimeter that is not one valid area
+    /// (polygons that overlap, as one sent over the link may be) is the
+    /// union of its polygons, so that no ground counts twice;
+    /// [`crate::model::perimeter`] repairs a file's perimeter before this.
     pub fn from_perimeter(perimeter: &MultiPolygon<f64>, origin: &GeoOrigin) -> FireZone {
-        use geo::{MapCoords, Orient};
+        use geo::{MapCoords, Orient, Validation};
         let local = perimeter.map_coords(|c| {
-            let p = origin.to_local(c.y, c.x);
+            let d = c.x - origin.lon;
+            let lon = if d > 180.0 {
+                c.x - 360.0
+            } else if d < -180.0 {
+                c.x + 360.0
+            } else {
+                c.x
+            };
+            let p = origin.to_local(c.y, lon);
             Coord { x: p.x, y: p.y }
         });
-        FireZone {
-            area: local.orient(geo::orient::Direction::Default),
-        }
+        let area = local.orient(geo::orient::Direction::Default);
+        let area = if area.is_valid() {
+            area
+        } else {
+            geo::unary_union(area.0.iter())
+        };
+        FireZone { area }
     }
 
     /// The zone as a reported perimeter (x longitude, y latitude,
     /// degrees) of `origin`'s frame: the inverse of
-    /// [`FireZone::from_perimeter`].
+    /// [`FireZone::from_perimeter`], each longitude within +-180 degrees
+    /// (as the link carries them).
     pub fn to_perimeter(&self, origin: &GeoOrigin) -> MultiPolygon<f64> {
         use geo::MapCoords;
         self.area.map_coords(|c| {
             let (lat, lon) = origin.to_wgs84(Vec2::new(c.x, c.y));
+            let lon = if lon > 180.0 {
+                lon - 360.0
+            } else if lon < -180.0 {
+                lon + 360.0
+            } else {
+                lon
+            };
             Coord { x: lon, y: lat }
         })
     }
@@ -130,7 +155,9 @@ impl FireZone {
             .collect()
     }
 
-    /// Area in square metres.
+    /// Area in square metres: the polygons' areas added up, which is the
+    /// burning ground's since a zone's polygons do not overlap (a
+    /// perimeter's are its repaired union, [`FireZone::from_perimeter`]).
     pub fn area_m2(&self) -> f64 {
         self.area.unsigned_area()
     }

@@ -20,6 +20,7 @@ use geo::{Centroid, MultiPolygon};
 
 use super::FieldSection;
 use crate::model::geometry::{GeoOrigin, Vec2};
+use crate::model::perimeter::{Perimeter, Repair};
 use crate::model::FireZone;
 
 /// The field of a loaded mission.
@@ -30,8 +31,11 @@ pub struct Field {
     /// WGS84 position of its south-west corner.
     pub origin: GeoOrigin,
     /// The reported perimeter (x longitude, y latitude, degrees), if the
-    /// mission names one.
+    /// mission names one: the repaired union of its polygons.
     pub perimeter: Option<MultiPolygon<f64>>,
+    /// The repairs the perimeter needed (none for a valid one or a drawn
+    /// fire), for the commands to tell.
+    pub repairs: Vec<Repair>,
 }
 
 impl Default for Field {
@@ -44,6 +48,7 @@ impl Default for Field {
                 alt_m: 0.0,
             },
             perimeter: None,
+            repairs: Vec::new(),
         }
     }
 }
@@ -61,15 +66,20 @@ impl Field {
             size_m: f.size_m.ok_or_else(|| need("size_m"))?,
             origin: f.origin.ok_or_else(|| need("origin"))?,
             perimeter: None,
+            repairs: Vec::new(),
         })
     }
 
     /// The field of a reported perimeter, with what `[field]` fixes.
     pub(super) fn of_perimeter(
         f: &FieldSection,
-        perimeter: MultiPolygon<f64>,
+        perimeter: Perimeter,
         coalition_radius_m: f64,
     ) -> Field {
+        let Perimeter {
+            area: perimeter,
+            repairs,
+        } = perimeter;
         let c = perimeter.centroid().map(|p| p.0).unwrap_or_default();
         let alt_m = f.origin.map(|o| o.alt_m).or(f.alt_m).unwrap_or(0.0);
         let plane = GeoOrigin {
@@ -84,12 +94,21 @@ impl Field {
         let origin = f.origin.unwrap_or_else(|| {
             let sw = (lo + hi) / 2.0 - Vec2::new(size_m, size_m) / 2.0;
             let (lat, lon) = plane.to_wgs84(sw);
+            // A perimeter across the antimeridian continues past 180.
+            let lon = if lon > 180.0 {
+                lon - 360.0
+            } else if lon < -180.0 {
+                lon + 360.0
+            } else {
+                lon
+            };
             GeoOrigin { lat, lon, alt_m }
         });
         Field {
             size_m,
             origin,
             perimeter: Some(perimeter),
+            repairs,
         }
     }
 }
@@ -112,10 +131,17 @@ mod tests {
         )])
     }
 
+    fn whole(area: MultiPolygon<f64>) -> Perimeter {
+        Perimeter {
+            area,
+            repairs: Vec::new(),
+        }
+    }
+
     #[test]
     fn a_perimeter_lies_inside_its_derived_field_with_the_margin() {
         let p = square(-120.0, 39.0, 0.02);
-        let f = Field::of_perimeter(&FieldSection::default(), p.clone(), 500.0);
+        let f = Field::of_perimeter(&FieldSection::default(), whole(p.clone()), 500.0);
         let zone = FireZone::from_perimeter(&p, &f.origin);
         let (lo, hi) = zone.bounds();
         // 0.02 degrees of latitude is about 2,220 m; the margin 1,000 m a side.
@@ -136,7 +162,7 @@ mod tests {
             }),
             alt_m: None,
         };
-        let f = Field::of_perimeter(&given, square(-120.0, 39.0, 0.02), 500.0);
+        let f = Field::of_perimeter(&given, whole(square(-120.0, 39.0, 0.02)), 500.0);
         assert_eq!(f.size_m, 20_000.0);
         assert_eq!(Some(f.origin), given.origin);
     }

@@ -486,13 +486,14 @@ impl Mission {
         mission.area = match &mission.fire.perimeter {
             Some(file) => {
                 let file = path.parent().unwrap_or(Path::new("")).join(file);
-                let perimeter = crate::model::perimeter::load(&file).map_err(|source| {
-                    MissionError::Perimeter {
-                        path: path.to_owned(),
-                        line: locate(text, "fire.perimeter").0,
-                        source: Box::new(source),
-                    }
-                })?;
+                let perimeter =
+                    crate::model::perimeter::load_with_repairs(&file).map_err(|source| {
+                        MissionError::Perimeter {
+                            path: path.to_owned(),
+                            line: locate(text, "fire.perimeter").0,
+                            source: Box::new(source),
+                        }
+                    })?;
                 Field::of_perimeter(&mission.field, perimeter, mission.coalitions.radius_m)
             }
             None => Field::given(&mission.field).map_err(invalid)?,

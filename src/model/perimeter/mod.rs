@@ -3,14 +3,25 @@
 //! unburnt islands, extra polygons spot fires), read with the georust
 //! `geojson` crate into a `geo` MultiPolygon of longitude/latitude degrees.
 //!
-//! Every way a perimeter can be wrong gets its own [`PerimeterError`] that
-//! names the file, the feature and the reason, so that a mapping crew's
-//! file can be mended from the message alone.
+//! Agency feeds are taken as they come: a UTF-8 byte-order mark is
+//! skipped; longitudes continue past 180 degrees from the file's first
+//! position, so that a perimeter across the antimeridian keeps its shape in
+//! the plane; and the polygons are repaired and merged into the one area
+//! they mean ([`repair`]: OGC `make_valid`, then a union of the features),
+//! each repair reported with where it was made.
+//!
+//! Every way a perimeter can still be wrong gets its own [`PerimeterError`]
+//! that names the file, the feature and the reason, so that a mapping
+//! crew's file can be mended from the message alone.
+
+pub mod repair;
 
 use std::path::{Path, PathBuf};
 
-use geo::{Coord, LineString, MultiPolygon, Polygon, Validation};
+use geo::{Coord, LineString, MultiPolygon, Polygon};
+
 use geojson::{GeoJson, GeometryValue, Position};
+pub use repair::{Repair, RepairKind};
 
 /// Why a perimeter file cannot be flown.
 #[derive(Debug, thiserror::Error)]
@@ -95,14 +106,15 @@ pub enum PerimeterError {
         /// Whether swapping the two would make it valid.
         swapped: bool,
     },
-    /// A ring that crosses itself or another ring of its polygon.
+    /// Polygons that have no area once repaired (every ring collapses to
+    /// a line or a point).
     #[error("{}: {where_}: not a valid polygon: {reason}", path.display())]
     Invalid {
         /// The file.
         path: PathBuf,
-        /// Where.
+        /// Where (the first polygon).
         where_: Place,
-        /// geo's validation message.
+        /// What the repair found.
         reason: String,
     },
     /// Nothing to fly over.
@@ -163,17 +175,44 @@ impl std::fmt::Display for Ring {
     }
 }
 
-/// Read a perimeter file: longitude/latitude degrees (x = longitude).
+/// A perimeter as flown: the area its polygons mean, and how it was
+/// repaired to get there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Perimeter {
+    /// The union of the repaired polygons: x longitude, y latitude,
+    /// degrees; longitudes continue past 180 across the antimeridian.
+    pub area: MultiPolygon<f64>,
+    /// Each repair made, in file order (empty for a valid perimeter).
+    pub repairs: Vec<Repair>,
+}
+
+/// Read a perimeter file: longitude/latitude degrees (x = longitude), the
+/// repaired union of its polygons.
 pub fn load(path: &Path) -> Result<MultiPolygon<f64>, PerimeterError> {
+    load_with_repairs(path).map(|p| p.area)
+}
+
+/// Read a perimeter file with the repairs it needed, each also logged as a
+/// warning.
+pub fn load_with_repairs(path: &Path) -> Result<Perimeter, PerimeterError> {
     let text = std::fs::read_to_string(path).map_err(|source| PerimeterError::Io {
         path: path.to_owned(),
         source,
     })?;
-    parse(&text, path)
+    parse_with_repairs(&text, path)
 }
 
 /// Parse perimeter text; `path` only names the source in errors.
 pub fn parse(text: &str, path: &Path) -> Result<MultiPolygon<f64>, PerimeterError> {
+    parse_with_repairs(text, path).map(|p| p.area)
+}
+
+/// Parse perimeter text with the repairs it needed, each also logged as a
+/// warning; `path` only names the source.
+pub fn parse_with_repairs(text: &str, path: &Path) -> Result<Perimeter, PerimeterError> {
+    // A byte-order mark is no part of JSON (RFC 8259, 8.1), but editors on
+    // some systems write one: skip it.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let value: serde_json::Value =
         serde_json::from_str(text).map_err(|e| PerimeterError::NotJson {
             path: path.to_owned(),
@@ -187,7 +226,8 @@ pub fn parse(text: &str, path: &Path) -> Result<MultiPolygon<f64>, PerimeterErro
     })?;
     let mut reader = Reader {
         path,
-        polygons: Vec::new(),
+        features: Vec::new(),
+        first_lon: None,
     };
     match gj {
         GeoJson::Geometry(g) => reader.geometry(&g.value, None)?,
@@ -198,17 +238,35 @@ pub fn parse(text: &str, path: &Path) -> Result<MultiPolygon<f64>, PerimeterErro
             }
         }
     }
-    if reader.polygons.is_empty() {
+    let Some(first) = reader.features.first() else {
         return Err(PerimeterError::NoArea {
             path: path.to_owned(),
         });
+    };
+    let first = Place {
+        feature: first.index,
+        polygon: first.polygons[0].0,
+    };
+    let (area, repairs) = repair::repair(&reader.features);
+    for r in &repairs {
+        tracing::warn!("{}: {r}", path.display());
     }
-    Ok(MultiPolygon::new(reader.polygons))
+    if area.0.is_empty() {
+        return Err(PerimeterError::Invalid {
+            path: path.to_owned(),
+            where_: first,
+            reason: "no polygon of the file has an area once repaired: every ring collapses to a line or a point".into(),
+        });
+    }
+    Ok(Perimeter { area, repairs })
 }
 
 struct Reader<'a> {
     path: &'a Path,
-    polygons: Vec<Polygon<f64>>,
+    features: Vec<repair::Feature>,
+    /// The longitude of the file's first position: every other one is
+    /// taken within 180 degrees of it.
+    first_lon: Option<f64>,
 }
 
 impl Reader<'_> {
@@ -236,7 +294,10 @@ impl Reader<'_> {
         match g {
             GeometryValue::Polygon { coordinates } => {
                 let p = self.polygon(coordinates, place)?;
-                self.polygons.push(p);
+                self.features.push(repair::Feature {
+                    index: feature,
+                    polygons: vec![(None, p)],
+                });
             }
             GeometryValue::MultiPolygon { coordinates } => {
                 if coordinates.is_empty() {
@@ -245,14 +306,18 @@ impl Reader<'_> {
                         where_: place,
                     });
                 }
+                let mut polygons = Vec::with_capacity(coordinates.len());
                 for (k, rings) in coordinates.iter().enumerate() {
                     let at = Place {
                         polygon: Some(k),
                         ..place
                     };
-                    let p = self.polygon(rings, at)?;
-                    self.polygons.push(p);
+                    polygons.push((Some(k), self.polygon(rings, at)?));
                 }
+                self.features.push(repair::Feature {
+                    index: feature,
+                    polygons,
+                });
             }
             other => {
                 return Err(PerimeterError::NotAnArea {
@@ -266,11 +331,12 @@ impl Reader<'_> {
     }
 
     fn polygon(
-        &self,
+        &mut self,
         rings: &[Vec<Position>],
         place: Place,
     ) -> Result<Polygon<f64>, PerimeterError> {
-        let path = || self.path.to_owned();
+        let path = self.path;
+        let path = || path.to_owned();
         if rings.is_empty() {
             return Err(PerimeterError::TooShort {
                 path: path(),
@@ -309,7 +375,10 @@ impl Reader<'_> {
                         swapped: out_of_range(lat, lon).is_none(),
                     });
                 }
-                coords.push(Coord { x: lon, y: lat });
+                coords.push(Coord {
+                    x: self.unwrap(lon),
+                    y: lat,
+                });
             }
             if coords.first() != coords.last() {
                 return Err(PerimeterError::OpenRing {
@@ -321,15 +390,19 @@ impl Reader<'_> {
             out.push(LineString::new(coords));
         }
         let exterior = out.remove(0);
-        let polygon = Polygon::new(exterior, out);
-        polygon
-            .check_validation()
-            .map_err(|e| PerimeterError::Invalid {
-                path: path(),
-                where_: place,
-                reason: e.to_string(),
-            })?;
-        Ok(polygon)
+        Ok(Polygon::new(exterior, out))
+    }
+
+    /// `lon` within 180 degrees of the file's first longitude: across the
+    /// antimeridian, 179.9 after -179.9 reads -180.1 (unchanged elsewhere).
+    fn unwrap(&mut self, lon: f64) -> f64 {
+        let first = *self.first_lon.get_or_insert(lon);
+        let turns = ((lon - first) / 360.0).round();
+        if turns == 0.0 {
+            lon
+        } else {
+            lon - 360.0 * turns
+        }
     }
 }
 
@@ -397,8 +470,8 @@ mod tests {
                 "the exterior ring has 3 positions",
             ),
             (
-                r#"{"type":"Polygon","coordinates":[[[0,0],[1,1],[1,0],[0,1],[0,0]]]}"#.into(),
-                "not a valid polygon: exterior ring has a self-intersection",
+                r#"{"type":"Polygon","coordinates":[[[0,0],[1,1],[2,2],[0,0]]]}"#.into(),
+                "the geometry: not a valid polygon: no polygon of the file has an area once repaired",
             ),
             (
                 r#"{"type":"MultiPolygon","coordinates":[[[[35.1,-111.7],[35.2,-111.7],[35.2,-111.6],[35.1,-111.7]]]]}"#.into(),
@@ -414,6 +487,35 @@ mod tests {
             assert!(e.starts_with("fire.geojson"), "{e}");
             assert!(e.contains(want), "{text}\n  gave: {e}\n  want: {want}");
         }
+    }
+
+    #[test]
+    fn a_bow_tie_is_repaired_into_its_two_lobes_with_where_it_crossed() {
+        let p = parse_with_repairs(
+            "\u{feff}{\"type\":\"Polygon\",\"coordinates\":[[[0,0],[1,1],[1,0],[0,1],[0,0]]]}",
+            Path::new("fire.geojson"),
+        )
+        .unwrap();
+        assert_eq!(p.area.0.len(), 2);
+        assert!((geo::Area::unsigned_area(&p.area) - 0.5).abs() < 1e-12);
+        assert_eq!(p.repairs.len(), 1, "{:?}", p.repairs);
+        let r = &p.repairs[0];
+        assert_eq!((r.lon, r.lat), (0.5, 0.5));
+        assert_eq!(
+            r.to_string(),
+            "the geometry: the exterior ring crosses itself at [0.500000, 0.500000]: each lobe kept"
+        );
+    }
+
+    #[test]
+    fn longitudes_continue_across_the_antimeridian() {
+        let m = read(
+            r#"{"type":"Polygon","coordinates":[[[179.99,10],[-179.99,10],[-179.99,10.01],[179.99,10.01],[179.99,10]]]}"#,
+        )
+        .unwrap();
+        let xs: Vec<f64> = m.0[0].exterior().0.iter().map(|c| c.x).collect();
+        assert!(xs.iter().all(|x| (x - 180.0).abs() < 0.0101), "{xs:?}");
+        assert_eq!(xs[0], 179.99);
     }
 
     #[test]
