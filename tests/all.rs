@@ -46,6 +46,7 @@ mod onboard;
 mod orphan;
 mod perimeter;
 mod perimeter_push;
+mod perimeter_repair;
 mod progress;
 mod properties;
 mod reboot;
