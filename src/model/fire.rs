@@ -264,6 +264,65 @@ mod tests {
     }
 
     #[test]
+    fn a_perimeter_of_overlapping_polygons_counts_its_ground_once() {
+        let square = |lon: f64| {
+            Polygon::new(
+                LineString::from(vec![
+                    (lon, 35.0),
+                    (lon + 0.01, 35.0),
+                    (lon + 0.01, 35.01),
+                    (lon, 35.01),
+                    (lon, 35.0),
+                ]),
+                vec![],
+            )
+        };
+        let origin = GeoOrigin {
+            lat: 35.0,
+            lon: -111.0,
+            alt_m: 0.0,
+        };
+        let one = FireZone::from_perimeter(&MultiPolygon::new(vec![square(-111.0)]), &origin);
+        let twice = FireZone::from_perimeter(
+            &MultiPolygon::new(vec![square(-111.0), square(-111.0)]),
+            &origin,
+        );
+        let shifted = FireZone::from_perimeter(
+            &MultiPolygon::new(vec![square(-111.0), square(-110.995)]),
+            &origin,
+        );
+        assert!((twice.area_m2() / one.area_m2() - 1.0).abs() < 1e-6);
+        assert!((shifted.area_m2() / one.area_m2() - 1.5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_perimeter_across_the_antimeridian_lies_by_its_origin() {
+        let origin = GeoOrigin {
+            lat: -17.0,
+            lon: 179.99,
+            alt_m: 0.0,
+        };
+        // Wrapped (-179.99) or continued (180.01): the same 2.1 km east.
+        for east in [-179.99, 180.01] {
+            let p = MultiPolygon::new(vec![Polygon::new(
+                LineString::from(vec![
+                    (179.99, -17.0),
+                    (east, -17.0),
+                    (east, -16.99),
+                    (179.99, -16.99),
+                    (179.99, -17.0),
+                ]),
+                vec![],
+            )]);
+            let zone = FireZone::from_perimeter(&p, &origin);
+            let (lo, hi) = zone.bounds();
+            assert!((hi.x - lo.x - 2129.0).abs() < 5.0, "{lo:?} {hi:?}");
+            let back = zone.to_perimeter(&origin);
+            assert!(back.0[0].exterior().0.iter().all(|c| c.x.abs() <= 180.0));
+        }
+    }
+
+    #[test]
     fn overlap_of_a_disc_inside_a_square_is_one_and_half_on_an_edge() {
         let square = FireZone::from_ring(&[
             Vec2::new(0.0, 0.0),
