@@ -3,14 +3,27 @@
 //! unburnt islands, extra polygons spot fires), read with the georust
 //! `geojson` crate into a `geo` MultiPolygon of longitude/latitude degrees.
 //!
-//! Every way a perimeter can be wrong gets its own [`PerimeterError`] that
-//! names the file, the feature and the reason, so that a mapping crew's
-//! file can be mended from the message alone.
+//! Agency feeds are taken as they come: a UTF-8 byte-order mark is
+//! skipped; longitudes continue past 180 degrees from the file's first
+//! position, so that a perimeter across the antimeridian keeps its shape in
+//! the plane; and the polygons are repaired and merged into the one area
+//! they mean ([`repair`]: OGC `make_valid`, then a union of the features),
+//! each repair reported with where it was made.
+//!
+//! Every way a perimeter can still be wrong gets its own [`PerimeterError`]
+//! that names the file, the feature and the reason, so that a mapping
+//! crew's file can be mended from the message alone.
+
+mod diagnose;
+mod read;
+pub mod repair;
 
 use std::path::{Path, PathBuf};
 
-use geo::{Coord, LineString, MultiPolygon, Polygon, Validation};
-use geojson::{GeoJson, GeometryValue, Position};
+use geo::MultiPolygon;
+
+use geojson::GeoJson;
+pub use repair::{Repair, RepairKind};
 
 /// Why a perimeter file cannot be flown.
 #[derive(Debug, thiserror::Error)]
@@ -95,14 +108,15 @@ pub enum PerimeterError {
         /// Whether swapping the two would make it valid.
         swapped: bool,
     },
-    /// A ring that crosses itself or another ring of its polygon.
+    /// Polygons that have no area once repaired (every ring collapses to
+    /// a line or a point).
     #[error("{}: {where_}: not a valid polygon: {reason}", path.display())]
     Invalid {
         /// The file.
         path: PathBuf,
-        /// Where.
+        /// Where (the first polygon).
         where_: Place,
-        /// geo's validation message.
+        /// What the repair found.
         reason: String,
     },
     /// Nothing to fly over.
@@ -163,17 +177,44 @@ impl std::fmt::Display for Ring {
     }
 }
 
-/// Read a perimeter file: longitude/latitude degrees (x = longitude).
+/// A perimeter as flown: the area its polygons mean, and how it was
+/// repaired to get there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Perimeter {
+    /// The union of the repaired polygons: x longitude, y latitude,
+    /// degrees; longitudes continue past 180 across the antimeridian.
+    pub area: MultiPolygon<f64>,
+    /// Each repair made, in file order (empty for a valid perimeter).
+    pub repairs: Vec<Repair>,
+}
+
+/// Read a perimeter file: longitude/latitude degrees (x = longitude), the
+/// repaired union of its polygons.
 pub fn load(path: &Path) -> Result<MultiPolygon<f64>, PerimeterError> {
+    load_with_repairs(path).map(|p| p.area)
+}
+
+/// Read a perimeter file with the repairs it needed, each also logged as a
+/// warning.
+pub fn load_with_repairs(path: &Path) -> Result<Perimeter, PerimeterError> {
     let text = std::fs::read_to_string(path).map_err(|source| PerimeterError::Io {
         path: path.to_owned(),
         source,
     })?;
-    parse(&text, path)
+    parse_with_repairs(&text, path)
 }
 
 /// Parse perimeter text; `path` only names the source in errors.
 pub fn parse(text: &str, path: &Path) -> Result<MultiPolygon<f64>, PerimeterError> {
+    parse_with_repairs(text, path).map(|p| p.area)
+}
+
+/// Parse perimeter text with the repairs it needed, each also logged as a
+/// warning; `path` only names the source.
+pub fn parse_with_repairs(text: &str, path: &Path) -> Result<Perimeter, PerimeterError> {
+    // A byte-order mark is no part of JSON (RFC 8259, 8.1), but editors on
+    // some systems write one: skip it.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let value: serde_json::Value =
         serde_json::from_str(text).map_err(|e| PerimeterError::NotJson {
             path: path.to_owned(),
@@ -185,9 +226,10 @@ pub fn parse(text: &str, path: &Path) -> Result<MultiPolygon<f64>, PerimeterErro
         path: path.to_owned(),
         message: e.to_string(),
     })?;
-    let mut reader = Reader {
+    let mut reader = read::Reader {
         path,
-        polygons: Vec::new(),
+        features: Vec::new(),
+        first_lon: None,
     };
     match gj {
         GeoJson::Geometry(g) => reader.geometry(&g.value, None)?,
@@ -198,152 +240,27 @@ pub fn parse(text: &str, path: &Path) -> Result<MultiPolygon<f64>, PerimeterErro
             }
         }
     }
-    if reader.polygons.is_empty() {
+    let Some(first) = reader.features.first() else {
         return Err(PerimeterError::NoArea {
             path: path.to_owned(),
         });
+    };
+    let first = Place {
+        feature: first.index,
+        polygon: first.polygons[0].0,
+    };
+    let (area, repairs) = repair::repair(&reader.features);
+    for r in &repairs {
+        tracing::warn!("{}: {r}", path.display());
     }
-    Ok(MultiPolygon::new(reader.polygons))
-}
-
-struct Reader<'a> {
-    path: &'a Path,
-    polygons: Vec<Polygon<f64>>,
-}
-
-impl Reader<'_> {
-    fn feature(
-        &mut self,
-        g: Option<&GeometryValue>,
-        feature: Option<usize>,
-    ) -> Result<(), PerimeterError> {
-        match g {
-            // A feature without a geometry (RFC 7946 allows null) holds no area.
-            None => Ok(()),
-            Some(g) => self.geometry(g, feature),
-        }
+    if area.0.is_empty() {
+        return Err(PerimeterError::Invalid {
+            path: path.to_owned(),
+            where_: first,
+            reason: "no polygon of the file has an area once repaired: every ring collapses to a line or a point".into(),
+        });
     }
-
-    fn geometry(
-        &mut self,
-        g: &GeometryValue,
-        feature: Option<usize>,
-    ) -> Result<(), PerimeterError> {
-        let place = Place {
-            feature,
-            polygon: None,
-        };
-        match g {
-            GeometryValue::Polygon { coordinates } => {
-                let p = self.polygon(coordinates, place)?;
-                self.polygons.push(p);
-            }
-            GeometryValue::MultiPolygon { coordinates } => {
-                if coordinates.is_empty() {
-                    return Err(PerimeterError::EmptyMultiPolygon {
-                        path: self.path.to_owned(),
-                        where_: place,
-                    });
-                }
-                for (k, rings) in coordinates.iter().enumerate() {
-                    let at = Place {
-                        polygon: Some(k),
-                        ..place
-                    };
-                    let p = self.polygon(rings, at)?;
-                    self.polygons.push(p);
-                }
-            }
-            other => {
-                return Err(PerimeterError::NotAnArea {
-                    path: self.path.to_owned(),
-                    where_: place,
-                    kind: other.type_name(),
-                })
-            }
-        }
-        Ok(())
-    }
-
-    fn polygon(
-        &self,
-        rings: &[Vec<Position>],
-        place: Place,
-    ) -> Result<Polygon<f64>, PerimeterError> {
-        let path = || self.path.to_owned();
-        if rings.is_empty() {
-            return Err(PerimeterError::TooShort {
-                path: path(),
-                where_: place,
-                ring: Ring::Exterior,
-                positions: 0,
-            });
-        }
-        let mut out = Vec::with_capacity(rings.len());
-        for (r, ring) in rings.iter().enumerate() {
-            let role = if r == 0 {
-                Ring::Exterior
-            } else {
-                Ring::Hole(r - 1)
-            };
-            if ring.len() < 4 {
-                return Err(PerimeterError::TooShort {
-                    path: path(),
-                    where_: place,
-                    ring: role,
-                    positions: ring.len(),
-                });
-            }
-            let mut coords = Vec::with_capacity(ring.len());
-            for (index, p) in ring.iter().enumerate() {
-                let (lon, lat) = (p[0], p[1]);
-                if let Some(why) = out_of_range(lon, lat) {
-                    return Err(PerimeterError::OutOfRange {
-                        path: path(),
-                        where_: place,
-                        ring: role,
-                        index,
-                        lon,
-                        lat,
-                        why,
-                        swapped: out_of_range(lat, lon).is_none(),
-                    });
-                }
-                coords.push(Coord { x: lon, y: lat });
-            }
-            if coords.first() != coords.last() {
-                return Err(PerimeterError::OpenRing {
-                    path: path(),
-                    where_: place,
-                    ring: role,
-                });
-            }
-            out.push(LineString::new(coords));
-        }
-        let exterior = out.remove(0);
-        let polygon = Polygon::new(exterior, out);
-        polygon
-            .check_validation()
-            .map_err(|e| PerimeterError::Invalid {
-                path: path(),
-                where_: place,
-                reason: e.to_string(),
-            })?;
-        Ok(polygon)
-    }
-}
-
-/// What is wrong with a longitude/latitude pair, if anything.
-fn out_of_range(lon: f64, lat: f64) -> Option<&'static str> {
-    if !lon.is_finite() || !lat.is_finite() {
-        Some("a coordinate is not a finite number")
-    } else if !(-90.0..=90.0).contains(&lat) {
-        Some("latitude beyond +-90 degrees")
-    } else if !(-180.0..=180.0).contains(&lon) {
-        Some("longitude beyond +-180 degrees")
-    } else {
-        None
-    }
+    Ok(Perimeter { area, repairs })
 }
 
 #[cfg(test)]
@@ -397,8 +314,8 @@ mod tests {
                 "the exterior ring has 3 positions",
             ),
             (
-                r#"{"type":"Polygon","coordinates":[[[0,0],[1,1],[1,0],[0,1],[0,0]]]}"#.into(),
-                "not a valid polygon: exterior ring has a self-intersection",
+                r#"{"type":"Polygon","coordinates":[[[0,0],[1,1],[2,2],[0,0]]]}"#.into(),
+                "the geometry: not a valid polygon: no polygon of the file has an area once repaired",
             ),
             (
                 r#"{"type":"MultiPolygon","coordinates":[[[[35.1,-111.7],[35.2,-111.7],[35.2,-111.6],[35.1,-111.7]]]]}"#.into(),
@@ -414,6 +331,35 @@ mod tests {
             assert!(e.starts_with("fire.geojson"), "{e}");
             assert!(e.contains(want), "{text}\n  gave: {e}\n  want: {want}");
         }
+    }
+
+    #[test]
+    fn a_bow_tie_is_repaired_into_its_two_lobes_with_where_it_crossed() {
+        let p = parse_with_repairs(
+            "\u{feff}{\"type\":\"Polygon\",\"coordinates\":[[[0,0],[1,1],[1,0],[0,1],[0,0]]]}",
+            Path::new("fire.geojson"),
+        )
+        .unwrap();
+        assert_eq!(p.area.0.len(), 2);
+        assert!((geo::Area::unsigned_area(&p.area) - 0.5).abs() < 1e-12);
+        assert_eq!(p.repairs.len(), 1, "{:?}", p.repairs);
+        let r = &p.repairs[0];
+        assert_eq!((r.lon, r.lat), (0.5, 0.5));
+        assert_eq!(
+            r.to_string(),
+            "the geometry: the exterior ring crosses itself at [0.500000, 0.500000]: each lobe kept"
+        );
+    }
+
+    #[test]
+    fn longitudes_continue_across_the_antimeridian() {
+        let m = read(
+            r#"{"type":"Polygon","coordinates":[[[179.99,10],[-179.99,10],[-179.99,10.01],[179.99,10.01],[179.99,10]]]}"#,
+        )
+        .unwrap();
+        let xs: Vec<f64> = m.0[0].exterior().0.iter().map(|c| c.x).collect();
+        assert!(xs.iter().all(|x| (x - 180.0).abs() < 0.0101), "{xs:?}");
+        assert_eq!(xs[0], 179.99);
     }
 
     #[test]
