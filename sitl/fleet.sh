@@ -39,14 +39,18 @@ fleet_tools() {
 # fleet_layout MISSION WORK: plan the mission and write WORK/layout.tsv
 # (instance, system id, role, index, lat, lon, alt, east, north per line);
 # sets LEADERS, FOLLOWERS, DRONES and ORIGIN_LAT, ORIGIN_LON, ORIGIN_ALT.
+# The preflight too: before anything starts, a bad mission stops the
+# launcher with plan's exit 2, an infeasible one with its exit 4 and its
+# reason. WORK/plan is this launcher's own, replaced on every launch.
 fleet_layout() {
   local mission=$1 work=$2
   local rc=0
-  "$FIREWATCH" plan "$mission" --method centralized --out "$work/plan" >"$work/logs/plan.log" 2>&1 || rc=$?
+  "$FIREWATCH" plan "$mission" --method centralized --out "$work/plan" --force >"$work/logs/plan.log" 2>&1 || rc=$?
   if [ "$rc" != 0 ]; then
-    # Its error names the file, line and field of a bad mission (exit 2).
+    # Its error names the file, line and field of a bad mission (exit 2),
+    # or the places even the optimum leaves empty and why (exit 4).
     cat "$work/logs/plan.log" >&2
-    echo "error: firewatch plan $mission failed (exit $rc)" >&2
+    echo "error: firewatch plan $mission failed (exit $rc): nothing started" >&2
     exit "$rc"
   fi
   "$PYTHON" "$FLEET_SH_DIR/fleet_layout.py" "$mission" "$work/plan/plan.json" >"$work/layout.tsv" ||
@@ -64,7 +68,8 @@ fleet_key() {
   KEY_FILE=$1
   if [ -z "$KEY_FILE" ]; then
     KEY_FILE="$2/fleet.key"
-    [ -f "$KEY_FILE" ] || "$PYTHON" -c 'import secrets; print(secrets.token_hex(32))' >"$KEY_FILE"
+    # A secret: mode 0600.
+    [ -f "$KEY_FILE" ] || (umask 077 && "$PYTHON" -c 'import secrets; print(secrets.token_hex(32))' >"$KEY_FILE")
   fi
   [ -f "$KEY_FILE" ] || die "no key file $KEY_FILE"
 }

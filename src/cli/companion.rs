@@ -10,11 +10,11 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 
-use super::CliError;
+use super::{endpoint, preflight, CliError};
 use crate::clock::SimClock;
 use crate::coalition::protocol::Timing;
 use crate::coalition::Instance;
-use crate::companion::{self, CompanionConfig};
+use crate::companion::{self, CompanionConfig, CompanionError};
 use crate::drone::{Flight, Role};
 use crate::link::signing::Key;
 use crate::link::swarm::SwarmIds;
@@ -32,12 +32,14 @@ pub enum RoleArg {
 /// Arguments of `firewatch companion`.
 #[derive(Debug, clap::Args)]
 pub struct CompanionArgs {
-    /// The autopilot, in the mavlink crate's address syntax: tcpout:127.0.0.1:5760
-    /// (ArduPilot SITL), udpin:0.0.0.0:14540 (PX4 SITL), serial:/dev/ttyAMA0:921600.
-    #[arg(long)]
+    /// The autopilot: udpin:HOST:PORT, udpout:HOST:PORT, tcpin:HOST:PORT,
+    /// tcpout:HOST:PORT or serial:DEVICE:BAUD, e.g. tcpout:127.0.0.1:5760
+    /// (ArduPilot SITL), udpin:0.0.0.0:14540 (PX4 SITL),
+    /// serial:/dev/ttyAMA0:921600.
+    #[arg(long, value_name = "ENDPOINT")]
     autopilot: String,
-    /// The swarm link: udpout:HOST:PORT (a radio medium or MAVLink router).
-    #[arg(long)]
+    /// The swarm link: udpout:IP:PORT (a radio medium or MAVLink router).
+    #[arg(long, value_name = "ENDPOINT")]
     swarm: String,
     /// This drone's instance number in the mission, as SITL's `-I`: the C
     /// leaders are 0..C, follower j is C + j; system id instance + 1.
@@ -59,13 +61,18 @@ pub struct CompanionArgs {
     #[arg(long)]
     key: PathBuf,
     /// Simulated time per wall time of the vehicle (SITL's --speedup).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     speedup: f64,
     /// Seconds a takeoff waits for the vehicle to become armable and take
     /// off before the drone reports FAILED and its leader recruits another;
     /// default the mission's `[fleet] takeoff_deadline_s` (180 s unless set).
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
     takeoff_deadline: Option<f64>,
+    /// Fly a mission even the optimum cannot fill whole (the coalitions
+    /// fill what they can). Without it, such a mission is refused before
+    /// the autopilot link opens (exit 4).
+    #[arg(long)]
+    partial: bool,
 }
 
 /// The role of `instance` in a mission of `c` leaders and `n` followers.
@@ -109,6 +116,8 @@ fn role_name(r: RoleArg) -> &'static str {
 }
 
 pub(super) fn run(a: CompanionArgs) -> Result<(), CliError> {
+    endpoint::autopilot("--autopilot", &a.autopilot).map_err(CliError::Usage)?;
+    endpoint::swarm("--swarm", &a.swarm).map_err(CliError::Usage)?;
     let mission = Mission::load(&a.mission)?;
     let c = mission.coalitions.count;
     let n = mission.followers.count;
@@ -152,6 +161,8 @@ pub(super) fn run(a: CompanionArgs) -> Result<(), CliError> {
     let key = Key::load(&a.key).map_err(|e| CliError::Usage(format!("--key: {e}")))?;
     let scenario = Scenario::generate(&mission, mission.mission.seed);
     let instance = Instance::build(&mission, scenario);
+    // Preflight, as `plan` and `run` decide it: before the autopilot link.
+    preflight::goal(&instance, a.partial)?;
     let cfg = CompanionConfig {
         autopilot: a.autopilot.clone(),
         swarm: a.swarm.clone(),
@@ -171,15 +182,25 @@ pub(super) fn run(a: CompanionArgs) -> Result<(), CliError> {
         .context("cannot start the runtime")?;
     rt.block_on(async {
         let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
-        let task = tokio::spawn(companion::run(cfg, SimClock::new(a.speedup), None, stop_rx));
-        crate::shutdown::requested()
-            .await
-            .context("cannot wait for Ctrl-C or SIGTERM")?;
-        let _ = stop_tx.send(true);
-        let counters = task
-            .await
+        let mut task = tokio::spawn(companion::run(cfg, SimClock::new(a.speedup), None, stop_rx));
+        // Until SIGINT or SIGTERM (its normal end: exit 0), or the
+        // companion ends by itself (an error).
+        let ended = tokio::select! {
+            r = crate::shutdown::requested() => {
+                r.context("cannot wait for Ctrl-C or SIGTERM")?;
+                let _ = stop_tx.send(true);
+                (&mut task).await
+            }
+            r = &mut task => r,
+        };
+        let counters = ended
             .context("the companion task failed")?
-            .map_err(|e| CliError::Usage(e.to_string()))?;
+            .map_err(|e| match e {
+                CompanionError::Endpoint(_) | CompanionError::Addr(_) => {
+                    CliError::Usage(e.to_string())
+                }
+                e => CliError::Other(anyhow::Error::new(e).context("the companion failed")),
+            })?;
         // On stdout: `firewatch run --processes` reads it.
         println!(
             "swarm: {} sent, {} received, {} rejected",

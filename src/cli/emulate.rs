@@ -6,14 +6,15 @@ use anyhow::Context;
 
 use super::CliError;
 use crate::emulate::faults::Fault;
-use crate::emulate::{mission, row, Fleet, FleetConfig, Profile, VehicleSpec};
+use crate::emulate::{mission, row, EmulateError, Fleet, FleetConfig, Profile, VehicleSpec};
 use crate::model::mission::EmulatorBoot;
 use crate::model::{GeoOrigin, Mission, Scenario};
 
 /// Arguments of `firewatch emulate`.
 #[derive(Debug, clap::Args)]
 pub struct EmulateArgs {
-    /// Autopilot personality: arducopter or arduplane (TCP 5760 + 10 i).
+    /// Autopilot personality: arducopter or arduplane (TCP 5760 + 10 i), or
+    /// px4 (UDP: API link to 14540 + i, GCS link to 14550).
     #[arg(long, value_enum, default_value = "arducopter")]
     profile: Profile,
     /// Number of vehicles (system ids 1..=N).
@@ -25,13 +26,17 @@ pub struct EmulateArgs {
     #[arg(long, value_name = "N", conflicts_with_all = ["vehicles", "spacing"])]
     instance: Option<usize>,
     /// Home of the first vehicle: LAT,LON,ALT (degrees, degrees, metres AMSL).
-    #[arg(long, default_value = "35.1000,-111.7500,2100")]
+    #[arg(
+        long,
+        default_value = "35.1000,-111.7500,2100",
+        allow_hyphen_values = true
+    )]
     home: String,
     /// Distance between homes, metres.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     spacing: f64,
     /// Simulated time per wall time (like SITL's --speedup).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     speedup: f64,
     /// Address to listen on.
     #[arg(long, default_value = "127.0.0.1")]
@@ -51,7 +56,7 @@ pub struct EmulateArgs {
     #[arg(long)]
     udp: bool,
     /// Battery flight time, seconds.
-    #[arg(long, default_value_t = 1200.0)]
+    #[arg(long, default_value_t = 1200.0, allow_negative_numbers = true)]
     flight_time: f64,
     /// Boot timeline: strict (default: as the autopilots boot on SITL, e.g.
     /// ArduCopter arms in GUIDED about 38 s after boot) or quick (a position
@@ -75,8 +80,9 @@ pub struct EmulateArgs {
     /// vehicle, bad input dropped; and the link counters at exit.
     #[arg(long)]
     stats: bool,
-    /// Stop after this many seconds of wall time (default: run until Ctrl-C).
-    #[arg(long)]
+    /// Stop after this many seconds of wall time (default: run until
+    /// stopped; SIGINT or SIGTERM before the duration is up exits 130).
+    #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Emulate the fleet of a mission file instead: leaders first, then the
     /// followers on the scenario's pads, autopilots, batteries and faults
@@ -107,6 +113,9 @@ fn parse_home(s: &str) -> Result<GeoOrigin, CliError> {
 
 pub(super) fn run(a: EmulateArgs) -> Result<(), CliError> {
     let home = parse_home(&a.home)?;
+    if let Some(g) = &a.gcs {
+        super::endpoint::autopilot("--gcs", g).map_err(CliError::Usage)?;
+    }
     if a.vehicles == 0 {
         return Err(CliError::Usage("--vehicles must be at least 1".into()));
     }
@@ -204,9 +213,11 @@ pub(super) fn run(a: EmulateArgs) -> Result<(), CliError> {
         .context("cannot start the runtime")?;
     rt.block_on(async {
         let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
-        let fleet = Fleet::start(&cfg, stop_rx)
-            .await
-            .map_err(|e| CliError::Usage(e.to_string()))?;
+        let fleet = Fleet::start(&cfg, stop_rx).await.map_err(|e| match e {
+            // Sockets: a runtime failure; the rest is what was asked.
+            EmulateError::Bind { .. } | EmulateError::Mirror(_) => CliError::Other(e.into()),
+            e => CliError::Usage(e.to_string()),
+        })?;
         for (addr, spec) in fleet.addrs.iter().zip(&cfg.vehicles) {
             let profile = format!("{:?}", spec.profile).to_lowercase();
             let i = spec.instance;
@@ -228,17 +239,29 @@ pub(super) fn run(a: EmulateArgs) -> Result<(), CliError> {
                 _ => std::future::pending().await,
             }
         };
-        tokio::select! {
-            _ = duration => {}
-            r = crate::shutdown::requested() => r.context("cannot wait for Ctrl-C or SIGTERM")?,
-        }
+        let started = std::time::Instant::now();
+        let interrupted = tokio::select! {
+            _ = duration => false,
+            r = crate::shutdown::requested() => {
+                r.context("cannot wait for Ctrl-C or SIGTERM")?;
+                true
+            }
+        };
         let _ = stop_tx.send(true);
         let stats = fleet.stats.clone();
         fleet.join().await.context("a vehicle task failed")?;
         if a.stats {
             say(&final_stats(&stats));
         }
-        Ok(())
+        // Without --duration a signal is how the emulator stops (exit 0);
+        // before the duration asked is up, it is an interruption.
+        match a.duration {
+            Some(d) if interrupted && d > 0.0 => Err(CliError::Interrupted {
+                wall_s: started.elapsed().as_secs_f64(),
+                written: String::new(),
+            }),
+            _ => Ok(()),
+        }
     })
 }
 

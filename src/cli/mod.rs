@@ -1,28 +1,46 @@
 //! The `firewatch` subcommands: argument parsing, files, threads and the
-//! terminal. Errors from bad input exit with code 2 and name what and where;
-//! everything already written stays on disk.
+//! terminal. Every command exits with one of [`EXIT_CODES`]: errors from
+//! bad input exit with code 2 and name what and where; results already
+//! written stay on disk, each file whole (written under a temporary name,
+//! then renamed).
 
 mod companion;
 mod emulate;
+mod endpoint;
 mod montecarlo;
+mod out;
 mod perimeter;
 mod plan;
+mod preflight;
 mod radio;
 mod run;
 mod simulate;
+mod tools;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 use crate::coalition::Method;
 use crate::model::perimeter::PerimeterError;
 use crate::model::{Mission, MissionError};
 
+/// The exit codes of every command, as `--help` and README.md state them.
+pub const EXIT_CODES: &str = "\
+Exit codes:
+  0    done
+  1    runtime failure (I/O, sockets, a child process)
+  2    bad input (mission, perimeter, key, endpoint, arguments)
+  3    ran, goal not met (coverage missed, a limit cut the mission short,
+       invariants violated)
+  4    refused: the mission is infeasible, nothing started (plan's reason;
+       `run --partial` flies the places that can be filled)
+  130  interrupted by SIGINT or SIGTERM (what was done so far is written)";
+
 /// Wildfire monitoring with coalitions of autonomous UAVs.
 #[derive(Debug, Parser)]
-#[command(name = "firewatch", version, about)]
+#[command(name = "firewatch", version, about, after_help = EXIT_CODES)]
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -51,6 +69,11 @@ enum Command {
     /// Push a fire perimeter (GeoJSON) to a running fleet: signed
     /// FW_PERIMETER chunks on its swarm link.
     Perimeter(perimeter::PerimeterArgs),
+    /// Print a shell completion script (bash, zsh, fish, elvish,
+    /// powershell) on standard output.
+    Completions(tools::CompletionsArgs),
+    /// Write the firewatch(1) man page (roff) to standard output or a file.
+    Manpage(tools::ManpageArgs),
 }
 
 /// Options shared by the algorithm commands.
@@ -61,11 +84,15 @@ struct Common {
     /// Seed of the (first) scenario; default from the mission file.
     #[arg(long)]
     seed: Option<u64>,
-    /// Output directory.
+    /// Output directory (refused when it holds another run's files).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Override the swarm network's loss probability (0..1).
+    /// Replace the files an earlier run wrote in the output directory
+    /// (only those firewatch writes).
     #[arg(long)]
+    force: bool,
+    /// Override the swarm network's loss probability (0..1).
+    #[arg(long, allow_negative_numbers = true)]
     loss: Option<f64>,
     /// Methods to run (repeat or comma-separate); default all.
     #[arg(long, value_delimiter = ',')]
@@ -98,29 +125,66 @@ impl Common {
     }
 }
 
-/// Errors that end a command.
+/// Errors that end a command, each with its exit code ([`CliError::code`]).
 #[derive(Debug, thiserror::Error)]
 enum CliError {
-    /// Bad mission file.
+    /// Bad mission file (exit 2).
     #[error(transparent)]
     Mission(#[from] MissionError),
-    /// Bad perimeter file.
+    /// Bad perimeter file (exit 2).
     #[error(transparent)]
     Perimeter(#[from] PerimeterError),
-    /// Bad command-line value.
+    /// Bad command-line value, key or endpoint (exit 2).
     #[error("{0}")]
     Usage(String),
-    /// The mission cannot be flown as asked (results were still written).
+    /// It ran, and its goal was not met (exit 3): coverage missed, a limit
+    /// cut the mission short, invariants violated. Results were written.
     #[error("{0}")]
-    Impossible(String),
-    /// Anything else (IO while writing results, solver failure).
+    GoalNotMet(String),
+    /// The mission is infeasible: refused before anything started, or
+    /// (`plan`, `montecarlo`) reported after the analysis was written
+    /// (exit 4).
+    #[error("{0}")]
+    Infeasible(String),
+    /// SIGINT or SIGTERM ended it after `wall_s` seconds (exit 130); what
+    /// was done so far was written.
+    #[error("interrupted after {wall_s:.1} s of wall time{}", if written.is_empty() { String::new() } else { format!(" ({written})") })]
+    Interrupted {
+        /// Wall seconds it ran.
+        wall_s: f64,
+        /// What was written, if anything.
+        written: String,
+    },
+    /// A runtime failure: I/O, sockets, a child process, a solver (exit 1).
     #[error(transparent)]
     Other(#[from] anyhow::Error),
 }
 
+impl CliError {
+    /// The process exit code.
+    fn code(&self) -> u8 {
+        match self {
+            CliError::Mission(_) | CliError::Perimeter(_) | CliError::Usage(_) => 2,
+            CliError::GoalNotMet(_) => 3,
+            CliError::Infeasible(_) => 4,
+            CliError::Interrupted { .. } => 130,
+            CliError::Other(_) => 1,
+        }
+    }
+}
+
+/// The command line as clap describes it, every subcommand's help ending
+/// with [`EXIT_CODES`].
+fn command() -> clap::Command {
+    <Cli as CommandFactory>::command().mut_subcommands(|c| c.after_help(EXIT_CODES))
+}
+
 /// Run the command line; the process exit code.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::from_arg_matches(&command().get_matches()) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
     // A campaign flies thousands of missions whose drones' warnings (refused
     // commands, lost autopilots) are the faults it injects: errors only.
     let default = match cli.command {
@@ -145,21 +209,18 @@ pub fn main() -> ExitCode {
         Command::Radio(a) => radio::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Perimeter(a) => perimeter::run(a),
+        Command::Completions(a) => tools::completions(a),
+        Command::Manpage(a) => tools::manpage(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(
-            e @ (CliError::Mission(_)
-            | CliError::Perimeter(_)
-            | CliError::Usage(_)
-            | CliError::Impossible(_)),
-        ) => {
-            eprintln!("error: {e}");
-            ExitCode::from(2)
-        }
-        Err(CliError::Other(e)) => {
-            eprintln!("error: {e:#}");
-            ExitCode::FAILURE
+        Err(e) => {
+            match &e {
+                CliError::Other(inner) => eprintln!("error: {inner:#}"),
+                CliError::Interrupted { .. } => eprintln!("{e}"),
+                _ => eprintln!("error: {e}"),
+            }
+            ExitCode::from(e.code())
         }
     }
 }

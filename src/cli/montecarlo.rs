@@ -7,6 +7,7 @@ use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::out::OutDir;
 use super::{CliError, Common};
 use crate::coalition::evaluate::{evaluate, EvalOptions, ScenarioRecord};
 use crate::coalition::summary::Summary;
@@ -21,7 +22,7 @@ pub struct MonteCarloArgs {
     /// Scenarios; default from the mission file.
     #[arg(long)]
     runs: Option<usize>,
-    /// Worker threads (results do not depend on it); default all cores.
+    /// Worker threads (results do not depend on it); default every core.
     #[arg(long)]
     threads: Option<usize>,
     /// Skip the MILP cross-check of the centralized optimum.
@@ -51,7 +52,7 @@ pub(super) fn run(a: MonteCarloArgs) -> Result<(), CliError> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out/montecarlo"));
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let mut dir = OutDir::claim(&out, a.common.force)?;
     let mut opts = EvalOptions::from_mission(&mission);
     opts.verify = !a.no_verify;
     let pool = rayon::ThreadPoolBuilder::new()
@@ -82,11 +83,11 @@ pub(super) fn run(a: MonteCarloArgs) -> Result<(), CliError> {
         summary: &summary,
     })
     .context("cannot encode results")?;
-    let path = out.join("montecarlo.json");
-    std::fs::write(&path, json).with_context(|| format!("cannot write {}", path.display()))?;
+    let path = dir.write("montecarlo.json", json.as_bytes())?;
     let methods = a.common.methods();
-    report::fig4::draw(&records, &methods, &out.join("fig4"))
-        .context("cannot draw the Fig. 4 picture")?;
+    dir.draw("fig4", &["png", "svg"], "the Fig. 4 picture", |base| {
+        report::fig4::draw(&records, &methods, base)
+    })?;
     print_table(
         &summary,
         &methods,
@@ -102,8 +103,8 @@ pub(super) fn run(a: MonteCarloArgs) -> Result<(), CliError> {
     );
     let places = mission.coalitions.count * mission.coalitions.sectors;
     if mission.followers.count < places {
-        return Err(CliError::Impossible(format!(
-            "the mission has {} followers for {places} places (followers.count): {} places stayed empty over the runs",
+        return Err(CliError::Infeasible(format!(
+            "infeasible mission: the mission has {} followers for {places} places (followers.count): {} places stayed empty over the runs",
             mission.followers.count,
             summary.get(Method::Centralized).empty_places
         )));

@@ -10,11 +10,21 @@ use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 
 use super::CliError;
+use crate::fleet::report::count;
 use crate::link::perimeter::{Frames, PublishError, Publisher};
 use crate::link::signing::{Key, Timestamp};
 use crate::model::perimeter;
 use anyhow::Context;
 use geo::MultiPolygon;
+
+/// `n` with `one` or `many` as the count asks.
+fn plural(n: usize, one: &str, many: &str) -> String {
+    if n == 1 {
+        format!("1 {one}")
+    } else {
+        format!("{n} {many}")
+    }
+}
 
 /// Arguments of `firewatch perimeter`.
 #[derive(Debug, clap::Args)]
@@ -103,10 +113,10 @@ pub(super) fn run(a: PerimeterArgs) -> Result<(), CliError> {
             .with_context(|| format!("cannot send to {to}"))?;
     }
     println!(
-        "perimeter update {update}: {} chunks, {} vertices in {} polygons, sent to {to} from system {}",
-        made.frames.len(),
-        made.vertices,
-        fire.0.len(),
+        "perimeter update {update}: {}, {} in {}, sent to {to} from system {}",
+        count(made.frames.len(), "chunk"),
+        plural(made.vertices, "vertex", "vertices"),
+        count(fire.0.len(), "polygon"),
         a.system_id
     );
     Ok(())

@@ -5,6 +5,8 @@ use std::path::PathBuf;
 use anyhow::Context;
 use serde::Serialize;
 
+use super::out::OutDir;
+use super::preflight::shortfall;
 use super::{CliError, Common};
 use crate::coalition::evaluate::{evaluate, EvalOptions, ScenarioRecord};
 use crate::coalition::placement::Placement;
@@ -37,14 +39,44 @@ pub(super) fn run(a: PlanArgs) -> Result<(), CliError> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out/plan"));
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let mut dir = OutDir::claim(&out, a.common.force)?;
     let inst = Instance::generate(&mission, seed);
     let note = inst.placement.shortfall();
     if let Some(n) = &note {
         eprintln!("warning: {n}");
     }
     let rec = evaluate(&inst, &EvalOptions::from_mission(&mission)).context("evaluation failed")?;
-    let methods = a.common.methods();
+    let written = write(&mut dir, &mission, &inst, &rec, note, &a.common.methods());
+    if written.is_err() {
+        dir.abandon();
+    }
+    let (plan_path, geo_path) = written?;
+    print_table(&mission, &inst, &rec, seed, &a.common.methods());
+    println!(
+        "wrote {}, {}, {}.png, {}.svg",
+        plan_path.display(),
+        geo_path.display(),
+        out.join("plan").display(),
+        out.join("plan").display()
+    );
+    match shortfall(&inst, &rec.methods.centralized.assignment) {
+        Some(why) => Err(CliError::Infeasible(format!(
+            "infeasible mission: {why} (`firewatch run --partial` flies the places that can be filled)"
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// plan.json, plan.geojson and the picture, each whole; the paths of the
+/// first two.
+fn write(
+    dir: &mut OutDir,
+    mission: &crate::model::Mission,
+    inst: &Instance,
+    rec: &ScenarioRecord,
+    note: Option<String>,
+    methods: &[Method],
+) -> Result<(PathBuf, PathBuf), CliError> {
     let panels: Vec<(Method, &_)> = methods.iter().map(|m| (*m, rec.methods.get(*m))).collect();
 
     let json = serde_json::to_string_pretty(&PlanJson {
@@ -53,20 +85,27 @@ pub(super) fn run(a: PlanArgs) -> Result<(), CliError> {
         fire_area_m2: inst.scenario.fire.area_m2(),
         placement: &inst.placement,
         placement_note: note,
-        scenario: &rec,
+        scenario: rec,
     })
     .context("cannot encode plan")?;
-    let plan_path = out.join("plan.json");
-    std::fs::write(&plan_path, json)
-        .with_context(|| format!("cannot write {}", plan_path.display()))?;
-    let geo_path = out.join("plan.geojson");
-    let geo = serde_json::to_string_pretty(&report::geojson::plan(&inst, &panels))
+    let plan_path = dir.write("plan.json", json.as_bytes())?;
+    let geo = serde_json::to_string_pretty(&report::geojson::plan(inst, &panels))
         .context("cannot encode GeoJSON")?;
-    std::fs::write(&geo_path, geo)
-        .with_context(|| format!("cannot write {}", geo_path.display()))?;
-    report::fig3::draw(&inst, &panels, &out.join("plan"))
-        .context("cannot draw the Fig. 3 picture")?;
+    let geo_path = dir.write("plan.geojson", geo.as_bytes())?;
+    dir.draw("plan", &["png", "svg"], "the Fig. 3 picture", |base| {
+        report::fig3::draw(inst, &panels, base)
+    })?;
+    Ok((plan_path, geo_path))
+}
 
+/// The scenario and a table of the methods on standard output.
+fn print_table(
+    mission: &crate::model::Mission,
+    inst: &Instance,
+    rec: &ScenarioRecord,
+    seed: u64,
+    methods: &[Method],
+) {
     println!(
         "{}: seed {seed}, {} followers ({} eligible), {} coalitions x {} sectors, fire {:.1} km2",
         mission.mission.name,
@@ -90,7 +129,7 @@ pub(super) fn run(a: PlanArgs) -> Result<(), CliError> {
         "{:<12} {:>7} {:>12} {:>9} {:>9} {:>7} {:>6} {:>9}",
         "method", "filled", "distance m", "gap", "messages", "rounds", "L->L", "formed s"
     );
-    for m in &methods {
+    for m in methods {
         let r = rec.methods.get(*m);
         let gap = if best > 0.0 {
             (r.total_distance_m - best) / best * 100.0
@@ -116,52 +155,4 @@ pub(super) fn run(a: PlanArgs) -> Result<(), CliError> {
             .collect();
         println!("             {}", members.join(" "));
     }
-    println!(
-        "wrote {}, {}, {}.png, {}.svg",
-        plan_path.display(),
-        geo_path.display(),
-        out.join("plan").display(),
-        out.join("plan").display()
-    );
-    match uncovered(&inst, &rec) {
-        Some(why) => Err(CliError::Impossible(why)),
-        None => Ok(()),
-    }
-}
-
-/// What keeps even the optimum from filling every place, if anything.
-fn uncovered(inst: &Instance, rec: &ScenarioRecord) -> Option<String> {
-    let best = &rec.methods.centralized;
-    let places = inst.places();
-    if best.filled == places.len() {
-        return None;
-    }
-    let empty: Vec<String> = places
-        .iter()
-        .filter(|p| {
-            !best
-                .assignment
-                .iter()
-                .any(|a| a.coalition == p.coalition && a.sector == p.sector)
-        })
-        .map(|p| format!("S{}{}", p.coalition + 1, p.sector + 1))
-        .collect();
-    let n = inst.followers().len();
-    let eligible = rec.drones.iter().filter(|d| d.eligible).count();
-    let reason = if n < places.len() {
-        format!(
-            "the mission has {n} followers for {} places (followers.count)",
-            places.len()
-        )
-    } else if eligible == 0 {
-        "no follower is eligible: none meets the tasks' properties and can reach a coalition with the time on station left (coalitions.tasks, followers.flight_time_s, mission.mission_time_s, fleet.min_stint_s)".to_owned()
-    } else {
-        format!("only {eligible} of {n} followers are eligible and they cannot reach the rest (coalitions.tasks, followers.flight_time_s, mission.mission_time_s, fleet.min_stint_s)")
-    };
-    Some(format!(
-        "{} of {} places stay empty even in the optimum ({}): {reason}",
-        empty.len(),
-        places.len(),
-        empty.join(", ")
-    ))
 }

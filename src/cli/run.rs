@@ -1,7 +1,9 @@
 //! `firewatch run`: fly a mission end to end with the emulated fleet, the
 //! radio medium and one companion per drone; print the report, write the
-//! JSON report, GeoJSON, pictures and tlogs; exit 0 only when every place
-//! was covered.
+//! JSON report, GeoJSON, pictures and tlogs; exit 0 only when the mission
+//! ended with its goal met (3 when not, or when the wall-time limit cut it
+//! short; 4 when it is infeasible and was not started; 130 on SIGINT or
+//! SIGTERM, with the report of what was flown).
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -11,11 +13,14 @@ use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use tokio::sync::watch;
 
-use super::CliError;
+use super::out::OutDir;
+use super::{preflight, CliError};
 use crate::coalition::evaluate::MethodRecord;
-use crate::coalition::Method;
+use crate::coalition::{Instance, Method};
 use crate::drone::Flight;
 use crate::fleet::progress::RunProgress;
+use crate::fleet::report::{End, Goal, GoalPlace, RunReport};
+use crate::fleet::run::RunError;
 use crate::fleet::{run, RunOptions};
 use crate::model::Mission;
 
@@ -25,23 +30,46 @@ pub struct RunArgs {
     /// The mission file.
     mission: PathBuf,
     /// Simulated time per wall time (default: the mission's `fleet.speedup`).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     speedup: Option<f64>,
     /// Relay every vehicle's and companion's frames to this ground station,
     /// `udpout:HOST:PORT` (e.g. for sitl/monitor.py).
     #[arg(long, value_name = "ENDPOINT")]
     gcs: Option<String>,
-    /// Output directory.
+    /// Output directory (refused when it holds another run's files).
     #[arg(long, default_value = "out/run")]
     out: PathBuf,
-    /// Give up after this many seconds of wall time.
-    #[arg(long, default_value_t = 300.0)]
-    wall_limit: f64,
+    /// Replace the files an earlier run wrote in the output directory
+    /// (only those firewatch writes).
+    #[arg(long)]
+    force: bool,
+    /// Stop after this many seconds of wall time; a mission not over by
+    /// then is cut short (exit 3). Default: the mission's own length at
+    /// the speedup with a margin, `mission.mission_time_s` / speedup x 1.5
+    /// + 60 s.
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    wall_limit: Option<f64>,
+    /// Fly a mission even the optimum cannot fill whole: the goal becomes
+    /// the places that can be filled (report.json's `goal`). Without it,
+    /// such a mission is refused before anything starts (exit 4).
+    #[arg(long)]
+    partial: bool,
     /// Run each drone's companion as its own `firewatch companion` process
     /// (as on a real fleet) instead of a task of the runner.
     #[arg(long)]
     processes: bool,
 }
+
+/// The wall-time limit that fits `mission` at `speedup`: its length in
+/// wall time, half as long again, and a minute for the boot and the end.
+pub(super) fn default_wall_limit_s(mission: &Mission, speedup: f64) -> f64 {
+    mission.mission.mission_time_s / speedup * WALL_MARGIN + WALL_EXTRA_S
+}
+
+/// The default wall-time limit's factor on the mission's own length.
+const WALL_MARGIN: f64 = 1.5;
+/// And the seconds it adds.
+const WALL_EXTRA_S: f64 = 60.0;
 
 pub(super) fn run_cmd(a: RunArgs) -> Result<(), CliError> {
     let mission = Mission::load(&a.mission)?;
@@ -52,24 +80,55 @@ pub(super) fn run_cmd(a: RunArgs) -> Result<(), CliError> {
             "--speedup must be > 0, got {speedup}"
         )));
     }
+    let wall_limit_s = a
+        .wall_limit
+        .unwrap_or_else(|| default_wall_limit_s(&mission, speedup));
+    if !(wall_limit_s > 0.0 && wall_limit_s.is_finite()) {
+        return Err(CliError::Usage(format!(
+            "--wall-limit must be > 0 seconds, got {wall_limit_s}"
+        )));
+    }
+    if let Some(g) = &a.gcs {
+        if g.strip_prefix("udpout:")
+            .and_then(|x| x.parse::<std::net::SocketAddr>().ok())
+            .is_none()
+        {
+            return Err(CliError::Usage(format!(
+                "--gcs {g}: the runner relays to udpout:IP:PORT"
+            )));
+        }
+    }
+    let mut out = OutDir::claim(&a.out, a.force)?;
+    // Preflight: an infeasible mission starts nothing.
+    let inst = Instance::generate(&mission, mission.mission.seed);
+    let places = preflight::goal(&inst, a.partial)?;
+    let goal = Goal {
+        partial: places.len() < inst.places().len(),
+        places: places
+            .iter()
+            .map(|&(coalition, sector)| GoalPlace { coalition, sector })
+            .collect(),
+    };
+    drop(inst);
     let (progress_tx, progress_rx) = tokio::sync::watch::channel(RunProgress::default());
     let opts = RunOptions {
         speedup,
         gcs: a.gcs.clone(),
         out: a.out.clone(),
-        wall_limit_s: a.wall_limit,
+        wall_limit_s,
+        goal: Some(goal),
         flight: Flight::from_mission(&mission),
         processes: match a.processes {
             true => Some(crate::fleet::processes::Processes {
                 exe: std::env::current_exe().context("cannot find the firewatch executable")?,
                 mission: a.mission.clone(),
+                partial: a.partial,
             }),
             false => None,
         },
         progress: Some(progress_tx),
     };
-    std::fs::create_dir_all(&a.out)
-        .with_context(|| format!("cannot create {}", a.out.display()))?;
+    out.create()?;
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
@@ -78,18 +137,79 @@ pub(super) fn run_cmd(a: RunArgs) -> Result<(), CliError> {
     let flown = rt.block_on(run(&mission, &opts));
     display.abort();
     finish_progress(&progress_rx.borrow());
-    let (report, inst) = flown.map_err(|e| CliError::Usage(e.to_string()))?;
+    let sim_s = progress_rx.borrow().sim_s;
+    let (report, inst) = match flown {
+        Ok(r) => r,
+        Err(e) => {
+            // Nothing flown: nothing left behind (fleet.key, tlog/).
+            out.abandon();
+            return Err(match e {
+                RunError::Gcs(_) => CliError::Usage(e.to_string()),
+                e => CliError::Other(e.into()),
+            });
+        }
+    };
     print!("{}", report.summary());
-    let json = serde_json::to_string_pretty(&report).context("report to JSON")?;
-    let path = a.out.join("report.json");
-    std::fs::write(&path, json).with_context(|| format!("cannot write {}", path.display()))?;
+    write_results(&mut out, &report, &inst)?;
+    println!(
+        "wrote {}/report.json, mission.png, mission.svg, coverage.png, coverage.svg, mission.geojson, tlog/*.tlog",
+        a.out.display()
+    );
+    let goal_places = report.goal.places.len();
+    let covered = report
+        .goal
+        .places
+        .iter()
+        .filter(|g| {
+            report
+                .flown
+                .iter()
+                .any(|a| a.coalition == g.coalition && a.sector == g.sector)
+        })
+        .count();
+    let of = if report.goal.partial {
+        format!(
+            "{goal_places} places of the goal (--partial; the mission has {})",
+            report.places
+        )
+    } else {
+        format!("{goal_places} places")
+    };
+    match report.end {
+        Some(End::Interrupted) => Err(CliError::Interrupted {
+            wall_s: report.wall_s,
+            written: format!("partial report in {}", a.out.join("report.json").display()),
+        }),
+        Some(End::WallLimit) => {
+            let length = mission.mission.mission_time_s;
+            let at = if sim_s < length {
+                format!("{sim_s:.0} s into its {length:.0} s (simulated)")
+            } else {
+                format!("{sim_s:.0} s (simulated)")
+            };
+            Err(CliError::GoalNotMet(format!(
+                "the wall-time limit of {wall_limit_s:.1} s cut the mission short at {at}: {covered} of {of} covered, goal not met (--wall-limit)"
+            )))
+        }
+        _ if report.goal_met => Ok(()),
+        _ => Err(CliError::GoalNotMet(format!(
+            "coverage goal not met: {covered} of {of} covered after {:.1} s of wall time",
+            report.wall_s
+        ))),
+    }
+}
+
+/// report.json, the pictures and the GeoJSON of a flown mission, each whole.
+fn write_results(out: &mut OutDir, report: &RunReport, inst: &Instance) -> Result<(), CliError> {
+    let json = serde_json::to_string_pretty(report).context("report to JSON")?;
+    out.write("report.json", json.as_bytes())?;
     // The flown coalitions beside the centralized optimum.
     let centralized =
-        crate::coalition::centralized::solve_lsap(&inst).context("centralized optimum")?;
+        crate::coalition::centralized::solve_lsap(inst).context("centralized optimum")?;
     let record = |assignment: Vec<crate::coalition::assignment::Assigned>, messages: u64| {
         let a = crate::coalition::assignment::Assignment::new(assignment);
         MethodRecord {
-            total_distance_m: a.total_distance(&inst),
+            total_distance_m: a.total_distance(inst),
             filled: a.filled(),
             assignment: a.0,
             resource_value: 0.0,
@@ -103,38 +223,24 @@ pub(super) fn run_cmd(a: RunArgs) -> Result<(), CliError> {
     };
     let central = record(centralized.0.clone(), 0);
     let flown = record(report.flown.clone(), report.radio.frames);
-    crate::report::fig3::draw_flown(
-        &inst,
-        &central,
-        &flown,
-        &report.tracks,
-        &a.out.join("mission"),
-    )
-    .context("cannot draw the mission")?;
-    crate::report::coverage::draw_timeline(&report.coverage, &a.out.join("coverage"))
-        .context("cannot draw the coverage timeline")?;
-    let mut geo = crate::report::geojson::plan(&inst, &[(Method::Auction, &flown)]);
-    crate::report::geojson::add_tracks(&mut geo, &inst, &report);
-    let path = a.out.join("mission.geojson");
-    std::fs::write(
-        &path,
-        serde_json::to_string_pretty(&geo).context("GeoJSON")?,
-    )
-    .with_context(|| format!("cannot write {}", path.display()))?;
-    println!(
-        "wrote {}/report.json, mission.png, mission.svg, coverage.png, coverage.svg, mission.geojson, tlog/*.tlog",
-        a.out.display()
-    );
-    if report.goal_met {
-        Ok(())
-    } else {
-        Err(CliError::Impossible(format!(
-            "coverage goal not met: {} of {} places covered within {} s of wall time",
-            report.flown.len(),
-            inst.places().len(),
-            a.wall_limit
-        )))
-    }
+    out.draw("mission", &["png", "svg"], "the mission", |base| {
+        crate::report::fig3::draw_flown(inst, &central, &flown, &report.tracks, base)
+    })?;
+    out.draw(
+        "coverage",
+        &["png", "svg"],
+        "the coverage timeline",
+        |base| crate::report::coverage::draw_timeline(&report.coverage, base),
+    )?;
+    let mut geo = crate::report::geojson::plan(inst, &[(Method::Auction, &flown)]);
+    crate::report::geojson::add_tracks(&mut geo, inst, report);
+    out.write(
+        "mission.geojson",
+        serde_json::to_string_pretty(&geo)
+            .context("GeoJSON")?
+            .as_bytes(),
+    )?;
+    Ok(())
 }
 
 /// Wall seconds between two plain progress lines.
@@ -175,5 +281,22 @@ struct ClearOnDrop(ProgressBar);
 impl Drop for ClearOnDrop {
     fn drop(&mut self) {
         self.0.finish_and_clear();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_wall_limit_follows_from_the_missions_length() {
+        let path = std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/mission_configs/long_watch.toml"
+        ));
+        let m = Mission::load(path).unwrap();
+        // 7,200 s at 10x: 720 s, x 1.5, + 60 s.
+        assert_eq!(default_wall_limit_s(&m, 10.0), 1140.0);
+        assert_eq!(default_wall_limit_s(&m, 20.0), 600.0);
     }
 }

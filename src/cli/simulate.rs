@@ -12,6 +12,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 
+use super::out::OutDir;
 use super::CliError;
 use crate::model::Mission;
 use crate::sim::campaign::{self, FaultPlan};
@@ -30,20 +31,35 @@ pub struct SimulateArgs {
     /// reorder:PCT); the mission's `fleet.faults` always apply.
     #[arg(long)]
     faults: Option<String>,
-    /// Worker threads (the results do not depend on it); default all cores.
+    /// Worker threads (the results do not depend on it); 0 uses every core.
     #[arg(long, default_value_t = 0)]
     threads: usize,
     /// Stop a mission after this many simulated seconds (default the
     /// mission's `mission.mission_time_s`).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     time_limit: Option<f64>,
-    /// Output directory.
+    /// Output directory (refused when it holds another run's files).
     #[arg(long, default_value = "out/simulate")]
     out: PathBuf,
+    /// Replace the files an earlier run wrote in the output directory
+    /// (only those firewatch writes).
+    #[arg(long)]
+    force: bool,
     /// With a single seed: fly it again for its whole report (the summary,
     /// `report.json`, the coverage timeline), as `firewatch run` writes it.
     #[arg(long)]
     report: bool,
+}
+
+/// A campaign that could not fly: a mission the simulation cannot build
+/// is bad input (exit 2), anything else a runtime failure.
+fn failed(e: campaign::CampaignError) -> CliError {
+    match e {
+        campaign::CampaignError::Simulate(crate::sim::SimulateError::World(w)) => {
+            CliError::Usage(w.to_string())
+        }
+        e => CliError::Other(e.into()),
+    }
 }
 
 fn seeds(s: &str) -> Result<Range<u64>, CliError> {
@@ -85,8 +101,8 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
             "--time-limit must be > 0, got {limit_s}"
         )));
     }
-    std::fs::create_dir_all(&a.out)
-        .with_context(|| format!("cannot create {}", a.out.display()))?;
+    // Created once there is something to write.
+    let mut out = OutDir::claim(&a.out, a.force)?;
     let total = seeds.end - seeds.start;
     let terminal = std::io::stderr().is_terminal();
     let bar = if terminal {
@@ -138,13 +154,12 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
         limit_s,
         &done,
     )
-    .map_err(|e| CliError::Usage(e.to_string()))?;
+    .map_err(failed)?;
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let path = a.out.join("campaign.json");
     let json = serde_json::to_string_pretty(&c).context("campaign to JSON")?;
-    std::fs::write(&path, json).with_context(|| format!("cannot write {}", path.display()))?;
+    let path = out.write("campaign.json", json.as_bytes())?;
     let n = c.missions.len();
     let mean = |f: &dyn Fn(&crate::sim::SeedRecord) -> Option<f64>| {
         let v: Vec<f64> = c.missions.iter().filter_map(f).collect();
@@ -196,20 +211,22 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
         // deterministic: the same run again).
         let seed = seeds.start;
         let o = crate::sim::simulate(&mission, seed, &plan.faults(&mission, seed), limit_s)
-            .map_err(|e| CliError::Usage(e.to_string()))?;
+            .map_err(|e| failed(e.into()))?;
         print!("{}", o.report.summary());
-        let report = a.out.join("report.json");
         let json = serde_json::to_string_pretty(&o.report).context("report to JSON")?;
-        std::fs::write(&report, json)
-            .with_context(|| format!("cannot write {}", report.display()))?;
-        crate::report::coverage::draw_timeline(&o.report.coverage, &a.out.join("coverage"))
-            .context("cannot draw the coverage timeline")?;
+        let report = out.write("report.json", json.as_bytes())?;
+        out.draw(
+            "coverage",
+            &["png", "svg"],
+            "the coverage timeline",
+            |base| crate::report::coverage::draw_timeline(&o.report.coverage, base),
+        )?;
         println!("wrote {}, coverage.png, coverage.svg", report.display());
     }
     if c.violations.is_empty() {
         Ok(())
     } else {
-        Err(CliError::Impossible(format!(
+        Err(CliError::GoalNotMet(format!(
             "{} invariant violations in {} of {n} missions",
             c.violations.len(),
             failing.len()

@@ -59,13 +59,20 @@ async fn keep_open(
         let conn = match mavlink::connect_async::<MavMessage>(&endpoint).await {
             Ok(mut c) => {
                 c.set_protocol_version(MavlinkVersion::V2);
+                if failures > 0 {
+                    tracing::info!(%endpoint, attempts = failures + 1, "autopilot link open");
+                }
                 failures = 0;
                 Arc::new(c)
             }
             Err(e) => {
                 failures += 1;
-                if failures == 1 || failures.is_power_of_two() {
-                    tracing::warn!(%endpoint, error = %e, "cannot open the autopilot link; retrying");
+                // Said once (a vehicle still booting refuses for a while);
+                // each further attempt at debug level.
+                if failures == 1 {
+                    tracing::warn!(%endpoint, error = %e, "cannot open the autopilot link; retrying every {} ms until it opens", RECONNECT.as_millis());
+                } else {
+                    tracing::debug!(%endpoint, error = %e, attempt = failures, "autopilot link still not open");
                 }
                 tokio::select! {
                     _ = tokio::time::sleep(RECONNECT) => continue,

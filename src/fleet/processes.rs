@@ -27,6 +27,9 @@ pub struct Processes {
     pub exe: PathBuf,
     /// The mission file the children read.
     pub mission: PathBuf,
+    /// Pass `--partial`: the runner flies an infeasible mission's
+    /// fillable places (each child would refuse it otherwise).
+    pub partial: bool,
 }
 
 /// A running companion process.
@@ -81,6 +84,7 @@ pub fn spawn(
         .arg(key_file)
         .arg("--speedup")
         .arg(speedup.to_string())
+        .args(p.partial.then_some("--partial"))
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())

@@ -505,6 +505,55 @@ pub struct DroneReport {
     pub station: Option<(f64, f64)>,
 }
 
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum End {
+    /// The end rule said so: the goal held, every leader lapped, the
+    /// faults and the watch over.
+    Done,
+    /// The wall-time limit passed first: the mission was cut short.
+    WallLimit,
+    /// SIGINT or SIGTERM.
+    Interrupted,
+}
+
+/// A place of the goal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct GoalPlace {
+    /// Coalition index.
+    pub coalition: usize,
+    /// Sector index.
+    pub sector: usize,
+}
+
+/// The places a run must cover.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Goal {
+    /// False: every place of the mission. True (`--partial` on an
+    /// infeasible mission): those the centralized optimum fills.
+    pub partial: bool,
+    /// The places.
+    pub places: Vec<GoalPlace>,
+}
+
+impl Goal {
+    /// Every place of `inst`.
+    pub fn every_place(inst: &Instance) -> Goal {
+        Goal {
+            partial: false,
+            places: inst
+                .places()
+                .iter()
+                .map(|p| GoalPlace {
+                    coalition: p.coalition,
+                    sector: p.sector,
+                })
+                .collect(),
+        }
+    }
+}
+
 /// What `firewatch run` reports.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunReport {
@@ -512,8 +561,18 @@ pub struct RunReport {
     pub mission: String,
     /// Simulated time per wall time.
     pub speedup: f64,
-    /// True when every place was covered.
+    /// True when the run ended by its end rule ([`End::Done`]) with every
+    /// place of [`RunReport::goal`] covered; false when a limit or a
+    /// signal cut it short.
     pub goal_met: bool,
+    /// The places the goal is.
+    pub goal: Goal,
+    /// How the run ended (none for a simulation: its campaign record says).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub end: Option<End>,
+    /// SIGINT or SIGTERM ended the run: the report holds what was flown
+    /// until then.
+    pub interrupted: bool,
     /// Simulated seconds from the fire report to full coverage.
     pub full_coverage_s: Option<f64>,
     /// Simulated seconds until every place had a member (as the companions
@@ -577,6 +636,27 @@ pub struct RunReport {
     pub tracks: BTreeMap<u8, Vec<Vec2>>,
 }
 
+/// `n` and `noun`, plural unless `n` is 1 ("1 gap", "2 gaps", "3
+/// processes").
+pub fn count(n: usize, noun: &str) -> String {
+    match n {
+        1 => format!("1 {noun}"),
+        _ if noun.ends_with('s') => format!("{n} {noun}es"),
+        _ => format!("{n} {noun}s"),
+    }
+}
+
+/// `x` rounded to a whole number for printing, never -0 (which `{:.0}`
+/// prints for -0.0 and for small negative sums).
+pub fn whole(x: f64) -> f64 {
+    let r = x.round();
+    if r == 0.0 {
+        0.0
+    } else {
+        r
+    }
+}
+
 /// The radius the leaders fly for a loiter of `radius_m` at `alt_amsl_m`
 /// metres above sea level, by their autopilot.
 pub fn leader_flown_radius(autopilot: Autopilot, radius_m: f64, alt_amsl_m: f64) -> f64 {
@@ -616,12 +696,12 @@ impl RunReport {
                     format!(" (coalition {} sector {})", g.coalition, g.sector)
                 });
             s += &format!(
-                "watch: time-weighted coverage {:.4} from {from:.1} s to {:.1} s (simulated), {} gaps, the longest {:.1} s{longest}; {} handovers without a gap\n",
+                "watch: time-weighted coverage {:.4} from {from:.1} s to {:.1} s (simulated), {}, the longest {:.1} s{longest}; {} without a gap\n",
                 self.coverage.time_weighted,
                 self.coverage.to_s,
-                self.coverage.gaps.len(),
+                count(self.coverage.gaps.len(), "gap"),
                 self.coverage.longest_gap_s,
-                self.handovers.len()
+                count(self.handovers.len(), "handover")
             );
             let mut causes: BTreeMap<&str, usize> = BTreeMap::new();
             for g in &self.coverage.gaps {
@@ -651,7 +731,9 @@ impl RunReport {
         };
         s += &format!(
             "distance pad -> place: flown {:.0} m, centralized optimum {:.0} m ({gap:+.2} %); tracks {:.0} m\n",
-            self.flown_assignment_m, self.centralized_m, self.followers_flown_m
+            whole(self.flown_assignment_m),
+            whole(self.centralized_m),
+            whole(self.followers_flown_m)
         );
         s += &format!(
             "swarm: {} frames ({:.1} per follower), {} delivered, {} lost, {} leader-to-leader, {} rejected\n",
@@ -666,12 +748,12 @@ impl RunReport {
         match sep.closest {
             Some(c) => {
                 s += &format!(
-                    "separation: closest approach {:.1} m (systems {} and {} at {:.1} s); {} pairs closer than {:.0} m\n",
+                    "separation: closest approach {:.1} m (systems {} and {} at {:.1} s); {} closer than {:.0} m\n",
                     c.distance_m,
                     c.a,
                     c.b,
                     c.t_s,
-                    sep.pairs_closer.len(),
+                    count(sep.pairs_closer.len(), "pair"),
                     sep.min_m
                 )
             }
@@ -714,8 +796,8 @@ impl RunReport {
         }
         if self.companion_processes > 0 {
             s += &format!(
-                "companions: {} processes of their own\n",
-                self.companion_processes
+                "companions: {} of their own\n",
+                count(self.companion_processes, "process")
             );
         }
         s
@@ -726,6 +808,19 @@ impl RunReport {
 mod tests {
     use super::*;
     use crate::model::{Mission, Scenario};
+
+    #[test]
+    fn counts_are_singular_for_one_and_minus_zero_prints_as_zero() {
+        assert_eq!(count(1, "gap"), "1 gap");
+        assert_eq!(count(0, "gap"), "0 gaps");
+        assert_eq!(count(2, "handover"), "2 handovers");
+        assert_eq!(count(1, "process"), "1 process");
+        assert_eq!(count(3, "process"), "3 processes");
+        assert_eq!(format!("{:.0}", whole(-0.0)), "0");
+        assert_eq!(format!("{:.0}", whole(-0.3)), "0");
+        assert_eq!(format!("{:.0}", whole(-2.6)), "-3");
+        assert_eq!(format!("{:.0}", whole(1234.4)), "1234");
+    }
 
     #[test]
     fn a_leader_counts_as_lapped_after_a_full_clockwise_turn_on_station() {

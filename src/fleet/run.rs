@@ -6,7 +6,7 @@
 
 use std::collections::BTreeMap;
 use std::net::{IpAddr, SocketAddr};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
@@ -15,7 +15,7 @@ use tokio::sync::{mpsc, watch};
 
 use super::progress::RunProgress;
 use super::radio::{self, RadioStats};
-use super::report::{RunReport, Tracker};
+use super::report::{End, Goal, RunReport, Tracker};
 use crate::clock::SimClock;
 use crate::coalition::centralized::solve_lsap;
 use crate::coalition::protocol::Timing;
@@ -42,8 +42,12 @@ pub struct RunOptions {
     pub gcs: Option<String>,
     /// Where tlogs go (the runner writes `tlog/<system id>.tlog`).
     pub out: PathBuf,
-    /// Give up after this many seconds of wall time.
+    /// Stop after this many seconds of wall time, cutting the mission
+    /// short ([`End::WallLimit`]) if it has not ended by then.
     pub wall_limit_s: f64,
+    /// The places to cover; none: every place. (`firewatch run --partial`
+    /// makes it the places an infeasible mission can fill.)
+    pub goal: Option<Goal>,
     /// Station altitudes, speeds, radii.
     pub flight: Flight,
     /// One `firewatch companion` process per drone instead of tasks.
@@ -182,7 +186,8 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
     // operator signs what it pushes to the fleet with it (`firewatch
     // perimeter --swarm ENDPOINT --key OUT/fleet.key`).
     let key_file = opts.out.join("fleet.key");
-    std::fs::write(&key_file, key.to_hex()).map_err(io("write fleet.key"))?;
+    // A secret: mode 0600.
+    write_secret(&key_file, &key.to_hex()).map_err(io("write fleet.key"))?;
     let swarm_file = opts.out.join("swarm.endpoint");
     std::fs::write(&swarm_file, format!("udpout:{radio_addr}\n"))
         .map_err(io("write swarm.endpoint"))?;
@@ -259,6 +264,14 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
     // companions stopped, report written with what was flown so far.
     let mut interrupted = std::pin::pin!(crate::shutdown::requested());
     let places = inst.places().len();
+    let goal = opts
+        .goal
+        .clone()
+        .unwrap_or_else(|| Goal::every_place(&inst));
+    // Since when every place of the goal is covered (for every place, the
+    // tracker's own full coverage).
+    let mut goal_since: Option<f64> = None;
+    let end: End;
     let publish = |tracker: &Tracker, now: f64| {
         if let Some(p) = &opts.progress {
             p.send_replace(RunProgress::of(
@@ -274,6 +287,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
             r = &mut interrupted => {
                 r.map_err(io("wait for Ctrl-C or SIGTERM"))?;
                 tracing::warn!("interrupted; stopping the fleet");
+                end = End::Interrupted;
                 break;
             }
             Some((sysid, s)) = status_rx.recv() => {
@@ -325,14 +339,30 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
                     }
                 }
                 publish(&tracker, now);
-                // Full now, for a while, past the last injected fault, and
-                // every coalition's leader on station for at least a lap.
+                // The goal covered now, for a while, past the last injected
+                // fault, every coalition's leader on station for at least
+                // a lap, and the watch (if any) over.
+                goal_since = if goal.partial {
+                    let flown = tracker.flown();
+                    let covered = goal.places.iter().all(|g| {
+                        flown.iter().any(|a| a.coalition == g.coalition && a.sector == g.sector)
+                    });
+                    covered.then(|| goal_since.unwrap_or(now))
+                } else {
+                    tracker.full_since
+                };
                 let held = |since: Option<f64>| since.is_some_and(|t| now >= t + HOLD_AFTER_COVERAGE_S);
-                let done = held(tracker.full_since)
+                let done = held(goal_since)
                     && tracker.leaders_lapped()
                     && now >= last_fault + HOLD_AFTER_COVERAGE_S
                     && watch_end.is_none_or(|end| now >= end);
-                if done || wall.elapsed().as_secs_f64() > opts.wall_limit_s {
+                if done {
+                    end = End::Done;
+                    break;
+                }
+                if wall.elapsed().as_secs_f64() > opts.wall_limit_s {
+                    tracing::warn!(wall_limit_s = opts.wall_limit_s, t = now, "wall-time limit: the mission is cut short");
+                    end = End::WallLimit;
                     break;
                 }
             }
@@ -381,8 +411,12 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
     let report = RunReport {
         mission: mission.mission.name.clone(),
         speedup: opts.speedup,
-        // Covered at the end, whatever failed on the way.
-        goal_met: tracker.full_since.is_some(),
+        // Ended by the end rule: the goal held (whatever failed on the
+        // way); not when a limit or a signal cut the mission short.
+        goal_met: end == End::Done,
+        goal,
+        end: Some(end),
+        interrupted: end == End::Interrupted,
         full_coverage_s: tracker.full_at,
         formation_s: tracker.formed_at,
         wall_s: wall.elapsed().as_secs_f64(),
@@ -414,6 +448,26 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
     };
     let inst = Arc::try_unwrap(inst).unwrap_or_else(|a| (*a).clone());
     Ok((report, inst))
+}
+
+/// Create `path` for a secret: readable and writable by its owner only
+/// (mode 0600 where there are modes), truncated if it exists.
+pub fn write_secret(path: &Path, text: &str) -> std::io::Result<()> {
+    let mut o = std::fs::OpenOptions::new();
+    o.write(true).create(true).truncate(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        o.mode(0o600);
+    }
+    let mut f = o.open(path)?;
+    #[cfg(unix)]
+    {
+        // An existing file keeps its mode on open: set it.
+        use std::os::unix::fs::PermissionsExt;
+        f.set_permissions(std::fs::Permissions::from_mode(0o600))?;
+    }
+    std::io::Write::write_all(&mut f, text.as_bytes())
 }
 
 /// Whether a port on loopback is free for UDP, or for TCP.
@@ -457,4 +511,26 @@ fn px4_ports(n: usize) -> impl Fn(usize) -> Vec<usize> {
 /// Ports for `n` ArduPilot instances from `p`: p + 10 i (SITL's numbering).
 fn ardupilot_ports(n: usize) -> impl Fn(usize) -> Vec<usize> {
     move |p| (0..n).map(|i| p + 10 * i).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_secret_is_mode_0600() {
+        let d = std::env::temp_dir().join(format!("firewatch-secret-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let p = d.join("fleet.key");
+        std::fs::write(&p, "old").unwrap();
+        write_secret(&p, "new").unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "new");
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let mode = std::fs::metadata(&p).unwrap().permissions().mode();
+            assert_eq!(mode & 0o777, 0o600);
+        }
+        let _ = std::fs::remove_dir_all(&d);
+    }
 }
