@@ -25,6 +25,7 @@ mod common;
 
 mod autopilot_adapter;
 mod cli;
+mod cli_exit;
 mod emulator_bad_input;
 mod emulator_boot;
 mod emulator_core;

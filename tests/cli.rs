@@ -377,7 +377,7 @@ fn a_missing_mission_exits_2() {
 }
 
 #[test]
-fn an_impossible_mission_writes_results_then_exits_2_listing_empty_places() {
+fn an_impossible_mission_writes_results_then_exits_4_listing_empty_places() {
     let dir = scratch("impossible");
     std::fs::create_dir_all(&dir).unwrap();
     let text = std::fs::read_to_string(mission("paper_fig3.toml"))
@@ -393,7 +393,7 @@ fn an_impossible_mission_writes_results_then_exits_2_listing_empty_places() {
         .arg(&out)
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(o.status.code(), Some(4));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
         err.contains("places stay empty")
