@@ -103,6 +103,10 @@ pub fn run_key(seed: u64) -> Key {
 /// Fly `mission`; the report and the placed instance.
 pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Instance), RunError> {
     let wall = Instant::now();
+    // Ctrl-C or SIGTERM ends the run as the wall-time limit does:
+    // companions stopped, report written with what was flown so far. Heard
+    // from now on, while the fleet starts too.
+    let mut stop_signal = crate::shutdown::listen().map_err(io("listen for SIGINT and SIGTERM"))?;
     let scenario = Scenario::generate(mission, mission.mission.seed);
     let inst = Arc::new(Instance::build(mission, scenario));
     let c = inst.coalitions.len();
@@ -260,9 +264,6 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
         .fold(0.0, f64::max);
     let watch_end = mission.watch_end_s();
     let mut tick = tokio::time::interval(std::time::Duration::from_millis(200));
-    // Ctrl-C or SIGTERM ends the run as the wall-time limit does:
-    // companions stopped, report written with what was flown so far.
-    let mut interrupted = std::pin::pin!(crate::shutdown::requested());
     let places = inst.places().len();
     let goal = opts
         .goal
@@ -284,7 +285,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
     };
     loop {
         tokio::select! {
-            r = &mut interrupted => {
+            r = stop_signal.recv() => {
                 r.map_err(io("wait for Ctrl-C or SIGTERM"))?;
                 tracing::warn!("interrupted; stopping the fleet");
                 end = End::Interrupted;
