@@ -402,3 +402,44 @@ fn every_help_states_the_exit_codes_and_completions_and_man_page_are_written() {
         "{text}"
     );
 }
+
+#[test]
+fn a_sitl_launcher_refuses_an_infeasible_mission_with_exit_4_before_starting_anything() {
+    let dir = scratch("launcher");
+    let m = write(&dir, "few.toml", &short_of_followers());
+    // A PX4 tree whose px4 would leave a mark if it were ever started.
+    let bin = dir.join("px4/build/px4_sitl_default/bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let mark = dir.join("started");
+    let px4 = bin.join("px4");
+    std::fs::write(
+        &px4,
+        format!("#!/bin/sh\ntouch '{}'\nexit 1\n", mark.display()),
+    )
+    .unwrap();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&px4, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+    let work = dir.join("work");
+    let o = Command::new(concat!(env!("CARGO_MANIFEST_DIR"), "/sitl/launch_px4.sh"))
+        .arg(dir.join("px4"))
+        .arg(&m)
+        .arg("--work")
+        .arg(&work)
+        .env("FIREWATCH", env!("CARGO_BIN_EXE_firewatch"))
+        .env("PYTHON", crate::common::python())
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let text = format!("{}{}", String::from_utf8_lossy(&o.stdout), stderr(&o));
+    assert_eq!(o.status.code(), Some(4), "{text}");
+    assert!(
+        text.contains("1 of 4 places stay empty even in the optimum")
+            && text.contains("nothing started"),
+        "{text}"
+    );
+    assert!(!mark.exists(), "a vehicle was started");
+    assert!(!work.join("layout.tsv").exists());
+}
