@@ -1,8 +1,10 @@
 //! The mission runner: emulated fleet, radio medium and companions started
 //! together on loopback in one simulated clock; the runner watches the
-//! companions' reports until every place is covered (or the wall-time limit
-//! passes), records each vehicle's frames as tlog files, relays vehicles'
-//! and companions' frames to a ground station, and reports.
+//! companions' reports until its end rule says the mission is over (the
+//! goal held, every leader lapped, faults and watch past: [`End::Done`]),
+//! or the wall-time limit cuts it short, or a signal interrupts it;
+//! records each vehicle's frames as tlog files, relays vehicles' and
+//! companions' frames to a ground station, and reports.
 
 use std::collections::BTreeMap;
 use std::net::{IpAddr, SocketAddr};
