@@ -375,7 +375,8 @@ fn do_fence_enable_turns_the_fence_on_without_the_parameter() {
     assert_eq!(fence_enable(&mut c, 1.0), MavResult::MAV_RESULT_ACCEPTED);
     assert!(status(&mut c, 3.0));
     assert_eq!(
-        c.params.get("FENCE_ENABLE"),
+        c.params
+            .get(firewatch::emulator::arducopter::parameters::FENCE_ENABLE),
         0.0,
         "the parameter is not changed"
     );

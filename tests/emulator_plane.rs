@@ -323,8 +323,13 @@ fn no_turn_is_tighter_than_the_roll_limit_and_no_flight_slower_than_stall() {
         40.0,
     );
     assert_eq!(r, MavResult::MAV_RESULT_ACCEPTED);
-    let roll_limit = (p.params.get("ROLL_LIMIT_DEG") as f64).to_radians();
-    let v_min = p.params.get("AIRSPEED_MIN") as f64;
+    let roll_limit =
+        (p.params
+            .get(firewatch::emulator::arduplane::parameters::ROLL_LIMIT_DEG) as f64)
+            .to_radians();
+    let v_min = p
+        .params
+        .get(firewatch::emulator::arduplane::parameters::AIRSPEED_MIN) as f64;
     let mut prev = p.velocity();
     let mut tightest = f64::MAX;
     let mut check = |p: &ArduPlane, _t: f64| {

@@ -390,7 +390,17 @@ fn rtl_returns_lands_disarms_and_holds_again() {
         s.run(0.1);
         top = top.max(s.v.position().z);
     }
-    assert!(top > 59.0, "climbed to RTL_RETURN_ALT: {top}");
+    // RTL_RETURN_ALT as PX4 SITL's rc.mc_defaults sets it: 30 m (the
+    // firmware's 60 m otherwise), the height measured on PX4 SITL.
+    let ret = s
+        .v
+        .params
+        .get(firewatch::emulator::px4::parameters::RTL_RETURN_ALT) as f64;
+    assert_eq!(ret, 30.0);
+    assert!(
+        top > ret - 1.0 && top < ret + 2.0,
+        "climbed to RTL_RETURN_ALT: {top}"
+    );
     assert!(!s.v.armed());
     assert_eq!(s.v.nav(), Nav::Hold);
     assert!(s.v.position().norm() < 1.5, "{:?}", s.v.position());
@@ -422,7 +432,11 @@ fn integer_parameters_travel_bytewise() {
         param_type: apm::MavParamType::MAV_PARAM_TYPE_INT32,
     });
     s.v.handle(LINK_API, &GCS, &set, 0.0);
-    assert_eq!(s.v.params.get("MAV_SYS_ID"), 7.0);
+    assert_eq!(
+        s.v.params
+            .get(firewatch::emulator::px4::parameters::MAV_SYS_ID),
+        7.0
+    );
 }
 
 #[test]

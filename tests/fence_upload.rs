@@ -166,7 +166,7 @@ fn arducopter_stores_the_fence_sent_and_has_it_enabled() {
         ("FENCE_ACTION", 1.0),
         ("FENCE_ALT_MAX", 60.0),
     ] {
-        assert_eq!(p.v.params.get(name), value, "{name}");
+        assert_eq!(p.v.params.value_of(name), Some(value), "{name}");
     }
 }
 
@@ -232,7 +232,11 @@ fn a_count_the_vehicle_cannot_hold_fails_with_its_ack() {
         })
     );
     assert!(p.v.fence().items().is_empty());
-    assert_eq!(p.v.params.get("FENCE_ENABLE"), 0.0, "not enabled");
+    assert_eq!(
+        p.v.params.value_of("FENCE_ENABLE"),
+        Some(0.0),
+        "not enabled"
+    );
 }
 
 #[test]
@@ -252,8 +256,8 @@ fn px4_stores_the_fence_and_gets_its_max_altitude_and_action() {
     p.a.upload_fence(&spec(), p.now);
     assert_eq!(p.fence_outcome(), Event::FenceUploaded);
     assert_eq!(stored(p.v.fence().items()), expected(&spec()));
-    assert_eq!(p.v.params.get("GF_ACTION"), 3.0);
-    assert_eq!(p.v.params.get("GF_MAX_VER_DIST"), 60.0);
+    assert_eq!(p.v.params.value_of("GF_ACTION"), Some(3.0));
+    assert_eq!(p.v.params.value_of("GF_MAX_VER_DIST"), Some(60.0));
 }
 
 #[test]

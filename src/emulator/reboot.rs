@@ -105,13 +105,15 @@ impl Turnaround {
 /// The parameters an ArduPilot keeps over a cold boot: `stored`, with the
 /// stream rates (SR0_) of a `fresh` vehicle: the rates a client asked for
 /// are forgotten (docs/autopilot.md: asked again after a reboot).
-pub fn kept_params(
-    stored: &super::params::Params,
-    fresh: &super::params::Params,
-) -> super::params::Params {
+pub fn kept_params<T: super::params::Table>(
+    stored: &super::params::Params<T>,
+    fresh: &super::params::Params<T>,
+) -> super::params::Params<T> {
     let mut p = stored.clone();
     for (name, _) in super::streams::SR0_PARAMS {
-        let _ = p.set(name, fresh.get(name));
+        if let Some(v) = fresh.value_of(name) {
+            let _ = p.set(name, v);
+        }
     }
     p
 }

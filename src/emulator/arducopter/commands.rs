@@ -5,6 +5,7 @@
 // Deprecated commands and frames that real clients still send.
 #![allow(deprecated)]
 
+use super::parameters::*;
 use mavlink::dialects::ardupilotmega::{self as apm, MavCmd, MavResult, MavSeverity};
 
 use super::{
@@ -41,7 +42,7 @@ impl ArduCopter {
             mode::RTL => self.rtl = RtlStage::Climb,
             mode::CIRCLE => {
                 // Centre CIRCLE_RADIUS ahead of the vehicle.
-                let r = self.params.get("CIRCLE_RADIUS") as f64 / 100.0;
+                let r = self.params.get(CIRCLE_RADIUS) as f64 / 100.0;
                 let ahead = Enu::new(self.frame.yaw.sin(), self.frame.yaw.cos(), 0.0) * r;
                 let c = self.frame.pos + ahead;
                 let angle = (self.frame.pos.x - c.x).atan2(self.frame.pos.y - c.y);

@@ -8,6 +8,7 @@
 //! breach cleared" (NOTICE), FENCE_STATUS at once on a new breach and on
 //! the EXTENDED_STATUS stream while the fence is enabled.
 
+use super::parameters::*;
 use mavlink::dialects::ardupilotmega::{MavResult, MavSeverity};
 
 use super::{mode, ArduCopter};
@@ -18,13 +19,13 @@ use crate::model::Vec2;
 impl ArduCopter {
     /// The fence is on: FENCE_ENABLE, or MAV_CMD_DO_FENCE_ENABLE since.
     pub(super) fn fence_enabled(&self) -> bool {
-        self.fence_switch.enabled(self.params.get("FENCE_ENABLE"))
+        self.fence_switch.enabled(self.params.get(FENCE_ENABLE))
     }
 
     /// MAV_CMD_DO_FENCE_ENABLE.
     pub(super) fn fence_command(&mut self, p1: f32) -> MavResult {
         let present = ardupilot_fence_present(&self.params, &self.fence);
-        let param = self.params.get("FENCE_ENABLE");
+        let param = self.params.get(FENCE_ENABLE);
         self.fence_switch.command(p1, param, present)
     }
 
@@ -57,7 +58,7 @@ impl ArduCopter {
             let text = format!("{} breached", fence_names(check.new));
             self.text(MavSeverity::MAV_SEVERITY_NOTICE, &text);
         }
-        let action = FenceAction::copter(self.params.get("FENCE_ACTION"), check.distance_m);
+        let action = FenceAction::copter(self.params.get(FENCE_ACTION), check.distance_m);
         if action == FenceAction::Report {
             return;
         }

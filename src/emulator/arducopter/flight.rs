@@ -5,6 +5,7 @@
 // Deprecated commands and frames that real clients still send.
 #![allow(deprecated)]
 
+use super::parameters::*;
 use mavlink::dialects::ardupilotmega::{self as apm, MavSeverity};
 
 use super::{mode, ArduCopter, RtlStage, PHYSICS_DT};
@@ -150,7 +151,7 @@ impl ArduCopter {
         if !self.failsafe && self.armed && self.battery.remaining() < 0.2 {
             self.failsafe = true;
             self.text(MavSeverity::MAV_SEVERITY_CRITICAL, "Battery 1 is low");
-            match self.params.get("BATT_FS_LOW_ACT") as i32 {
+            match self.params.get(BATT_FS_LOW_ACT) as i32 {
                 1 => {
                     self.set_mode(mode::LAND, now);
                 }
@@ -167,7 +168,7 @@ impl ArduCopter {
             let delay = if matches!(self.mode, mode::LAND | mode::RTL) && self.mode_landing_done() {
                 1.0
             } else {
-                self.params.get("DISARM_DELAY") as f64
+                self.params.get(DISARM_DELAY) as f64
             };
             let taking_off =
                 self.target.is_some_and(|t| t.z > 0.5) && matches!(self.mode, mode::GUIDED);
@@ -188,7 +189,7 @@ impl ArduCopter {
     /// GUID_TIMEOUT s without an update the velocity is zeroed and the
     /// copter stops at the target reached so far.
     fn posvel_setpoint(&mut self, target: Enu, vel: Enu, at: f64, now: f64) -> Setpoint {
-        if now - at > self.params.get("GUID_TIMEOUT") as f64 {
+        if now - at > self.params.get(GUID_TIMEOUT) as f64 {
             self.guided_vel = None;
             return Setpoint::Position(target);
         }
@@ -211,10 +212,10 @@ impl ArduCopter {
                 None => Setpoint::Hold,
             },
             mode::LAND => Setpoint::Land {
-                rate: self.params.get("LAND_SPEED") as f64 / 100.0,
+                rate: self.params.get(LAND_SPEED) as f64 / 100.0,
             },
             mode::RTL => {
-                let rtl_alt = (self.params.get("RTL_ALT") as f64 / 100.0).max(self.frame.pos.z);
+                let rtl_alt = (self.params.get(RTL_ALT) as f64 / 100.0).max(self.frame.pos.z);
                 match self.rtl {
                     RtlStage::Climb => {
                         if self.frame.pos.z >= rtl_alt - 0.5 || self.frame.on_ground() {
@@ -232,7 +233,7 @@ impl ArduCopter {
                         Setpoint::Position(over_home)
                     }
                     RtlStage::Land => Setpoint::Land {
-                        rate: self.params.get("LAND_SPEED") as f64 / 100.0,
+                        rate: self.params.get(LAND_SPEED) as f64 / 100.0,
                     },
                 }
             }
@@ -240,8 +241,8 @@ impl ArduCopter {
                 let Some((c, angle)) = self.circle else {
                     return Setpoint::Hold;
                 };
-                let r = self.params.get("CIRCLE_RADIUS") as f64 / 100.0;
-                let rate = (self.params.get("CIRCLE_RATE") as f64).to_radians();
+                let r = self.params.get(CIRCLE_RADIUS) as f64 / 100.0;
+                let rate = (self.params.get(CIRCLE_RATE) as f64).to_radians();
                 // Speed limited by the acceleration limit on the circle.
                 let w = rate.abs().min((lim.accel_mps2 / r.max(1.0)).sqrt());
                 let angle = angle + w * rate.signum() * PHYSICS_DT;
@@ -251,7 +252,7 @@ impl ArduCopter {
                 let vz = if throttle < 1400 {
                     -lim.descent_mps
                 } else if throttle > 1600 {
-                    self.params.get("PILOT_SPEED_UP") as f64 / 100.0
+                    self.params.get(PILOT_SPEED_UP) as f64 / 100.0
                 } else {
                     0.0
                 };

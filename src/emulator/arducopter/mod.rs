@@ -15,6 +15,7 @@ use mavlink::MavHeader;
 mod commands;
 mod fence;
 mod flight;
+pub mod parameters;
 
 use super::battery::Battery;
 use super::boot::{Boot, PrearmReport};
@@ -26,6 +27,7 @@ use super::reboot::{self, Reboot, Turnaround};
 use super::streams::{data_stream_request, sr0_param_of, stream_group_of, Streams};
 use super::telemetry::{self, Snapshot};
 use crate::model::GeoOrigin;
+use parameters::*;
 
 /// ArduCopter custom modes.
 pub mod mode {
@@ -116,7 +118,7 @@ pub struct ArduCopter {
     last_step: f64,
     last_heartbeat: Option<f64>,
     /// Parameters.
-    pub params: Params,
+    pub params: Params<Copter>,
     mode: u32,
     /// When the mode was last set.
     mode_since: f64,
@@ -155,50 +157,16 @@ impl ArduCopter {
     /// A copter with system id `sysid` standing at `home`, booted at `now`,
     /// with `flight_time_s` of battery.
     pub fn new(sysid: u8, home: GeoOrigin, flight_time_s: f64, now: f64) -> ArduCopter {
-        use apm::MavParamType::*;
-        let params = Params::new(&[
-            ("SYSID_THISMAV", sysid as f32, MAV_PARAM_TYPE_INT16),
-            ("SYSID_MYGCS", 255.0, MAV_PARAM_TYPE_INT16),
-            ("WPNAV_SPEED", 1000.0, MAV_PARAM_TYPE_REAL32),
-            ("WPNAV_SPEED_UP", 250.0, MAV_PARAM_TYPE_REAL32),
-            ("WPNAV_SPEED_DN", 150.0, MAV_PARAM_TYPE_REAL32),
-            ("WPNAV_ACCEL", 250.0, MAV_PARAM_TYPE_REAL32),
-            ("CIRCLE_RADIUS", 1000.0, MAV_PARAM_TYPE_REAL32),
-            ("CIRCLE_RATE", 20.0, MAV_PARAM_TYPE_REAL32),
-            ("RTL_ALT", 1500.0, MAV_PARAM_TYPE_INT32),
-            ("RTL_SPEED", 0.0, MAV_PARAM_TYPE_INT16),
-            ("LAND_SPEED", 50.0, MAV_PARAM_TYPE_INT16),
-            ("PILOT_SPEED_UP", 250.0, MAV_PARAM_TYPE_INT16),
-            ("PILOT_SPEED_DN", 0.0, MAV_PARAM_TYPE_INT16),
-            ("DISARM_DELAY", 10.0, MAV_PARAM_TYPE_INT8),
-            ("GUID_TIMEOUT", 3.0, MAV_PARAM_TYPE_REAL32),
-            (
-                "BATT_CAPACITY",
-                Battery::capacity_mah(flight_time_s) as f32,
-                MAV_PARAM_TYPE_INT32,
-            ),
-            ("BATT_LOW_MAH", 0.0, MAV_PARAM_TYPE_INT32),
-            ("BATT_FS_LOW_ACT", 2.0, MAV_PARAM_TYPE_INT8),
-            // AC_Fence's parameters and ArduCopter's defaults
-            // (libraries/AC_Fence/AC_Fence.cpp).
-            ("FENCE_ENABLE", 0.0, MAV_PARAM_TYPE_INT8),
-            ("FENCE_TYPE", 7.0, MAV_PARAM_TYPE_INT8),
-            ("FENCE_ACTION", 1.0, MAV_PARAM_TYPE_INT8),
-            ("FENCE_ALT_MAX", 100.0, MAV_PARAM_TYPE_REAL32),
-            ("FENCE_ALT_MIN", -10.0, MAV_PARAM_TYPE_REAL32),
-            ("FENCE_RADIUS", 300.0, MAV_PARAM_TYPE_REAL32),
-            ("FENCE_MARGIN", 2.0, MAV_PARAM_TYPE_REAL32),
-            ("FENCE_TOTAL", 0.0, MAV_PARAM_TYPE_INT8),
-            ("FENCE_OPTIONS", 0.0, MAV_PARAM_TYPE_INT16),
-            ("FENCE_AUTOENABLE", 0.0, MAV_PARAM_TYPE_INT8),
-            // Stream rates of SERIAL0 in Hz, per ArduPilot stream group;
-            // 0 on SITL's first port, so nothing streams until asked.
-            ("SR0_EXT_STAT", 0.0, MAV_PARAM_TYPE_INT16),
-            ("SR0_POSITION", 0.0, MAV_PARAM_TYPE_INT16),
-            ("SR0_EXTRA1", 0.0, MAV_PARAM_TYPE_INT16),
-            ("SR0_EXTRA2", 0.0, MAV_PARAM_TYPE_INT16),
-            ("SR0_EXTRA3", 0.0, MAV_PARAM_TYPE_INT16),
-        ]);
+        let mut params = Params::<Copter>::new();
+        // As SITL boots: the firmware's defaults, then sim_vehicle.py's
+        // defaults file (every name of which the table has: tested).
+        params.load_defaults(parameters::SITL_DEFAULTS);
+        params.put(SYSID_THISMAV, sysid as f32);
+        // The battery holds `flight_time_s` of hover (the battery model).
+        params.put(BATT_CAPACITY, Battery::capacity_mah(flight_time_s) as f32);
+        // The low-battery failsafe the emulator has modelled: RTL (the
+        // firmware's default is 0, no action).
+        params.put(BATT_FS_LOW_ACT, 2.0);
         let mut c = ArduCopter {
             sysid,
             home,
@@ -357,9 +325,9 @@ impl ArduCopter {
     fn limits(&self) -> Limits {
         Limits {
             speed_mps: self.speed_cms() / 100.0,
-            climb_mps: self.params.get("WPNAV_SPEED_UP") as f64 / 100.0,
-            descent_mps: self.params.get("WPNAV_SPEED_DN") as f64 / 100.0,
-            accel_mps2: self.params.get("WPNAV_ACCEL") as f64 / 100.0,
+            climb_mps: self.params.get(WPNAV_SPEED_UP) as f64 / 100.0,
+            descent_mps: self.params.get(WPNAV_SPEED_DN) as f64 / 100.0,
+            accel_mps2: self.params.get(WPNAV_ACCEL) as f64 / 100.0,
         }
     }
 
@@ -367,11 +335,11 @@ impl ArduCopter {
     /// in this mode, else RTL_SPEED in RTL when above 0, else WPNAV_SPEED
     /// (`ModeRTL::init`: `wp_and_spline_init(g.rtl_speed_cms)`).
     fn speed_cms(&self) -> f64 {
-        let rtl = self.params.get("RTL_SPEED") as f64;
+        let rtl = self.params.get(RTL_SPEED) as f64;
         match self.speed_cms {
             Some(s) => s,
             None if self.mode == mode::RTL && rtl > 0.0 => rtl,
-            None => self.params.get("WPNAV_SPEED") as f64,
+            None => self.params.get(WPNAV_SPEED) as f64,
         }
     }
 
@@ -439,7 +407,7 @@ impl ArduCopter {
             // Accepted only from the ground station SYSID_MYGCS names.
             MavMessage::RC_CHANNELS_OVERRIDE(rc)
                 if self.for_me(rc.target_system)
-                    && header.system_id as f32 == self.params.get("SYSID_MYGCS")
+                    && header.system_id as f32 == self.params.get(SYSID_MYGCS)
                     && rc.chan3_raw != 0
                     && rc.chan3_raw != u16::MAX =>
             {
@@ -453,8 +421,8 @@ impl ArduCopter {
     /// streams); returns its index.
     pub fn set_param(&mut self, name: &str, value: f32, now: f64) -> Result<usize, ParamError> {
         let i = self.params.set(name, value)?;
-        if let Some(g) = stream_group_of(name) {
-            self.streams.set_group(g, self.params.get(name), now);
+        if let (Some(g), Some(rate)) = (stream_group_of(name), self.params.value_of(name)) {
+            self.streams.set_group(g, rate, now);
         }
         Ok(i)
     }

@@ -6,6 +6,7 @@
 // Deprecated commands and frames that real clients still send.
 #![allow(deprecated)]
 
+use super::parameters::*;
 use mavlink::dialects::ardupilotmega::{self as apm, MavCmd, MavFrame, MavResult, MavSeverity};
 
 use super::{mode, ArduPlane, RtlPlan, Waypoint, FORCE_ARM, KNOWN_MODES};
@@ -67,7 +68,7 @@ impl ArduPlane {
             }),
             mode::CIRCLE => self.circle_alt = self.frame.pos.z,
             mode::RTL => {
-                let rtl_alt = self.params.get("RTL_ALTITUDE") as f64;
+                let rtl_alt = self.params.get(RTL_ALTITUDE) as f64;
                 let alt = if rtl_alt < 0.0 {
                     self.frame.pos.z
                 } else {
@@ -98,7 +99,7 @@ impl ArduPlane {
 
     /// `Plane::set_guided_WP`: the target and the loiter direction.
     pub(super) fn set_guided_wp(&mut self, wp: Waypoint) {
-        self.loiter_dir = if self.params.get("WP_LOITER_RAD") < 0.0 || wp.ccw {
+        self.loiter_dir = if self.params.get(WP_LOITER_RAD) < 0.0 || wp.ccw {
             -1.0
         } else {
             1.0
@@ -281,8 +282,8 @@ impl ArduPlane {
         }
         if p[1] > 0.0 {
             let (lo, hi) = (
-                self.params.get("AIRSPEED_MIN") as f64,
-                self.params.get("AIRSPEED_MAX") as f64,
+                self.params.get(AIRSPEED_MIN) as f64,
+                self.params.get(AIRSPEED_MAX) as f64,
             );
             let v = (p[1] as f64).clamp(lo, hi.max(lo));
             self.new_airspeed = Some(v);

@@ -8,6 +8,7 @@
 //! while the fence is enabled. The altitude of the GUIDED return (here
 //! FENCE_RET_ALT when set, else the current altitude) is not verified.
 
+use super::parameters::*;
 use mavlink::dialects::ardupilotmega::{MavResult, MavSeverity};
 
 use super::{mode, ArduPlane, Waypoint};
@@ -18,13 +19,13 @@ use crate::model::Vec2;
 impl ArduPlane {
     /// The fence is on: FENCE_ENABLE, or MAV_CMD_DO_FENCE_ENABLE since.
     pub(super) fn fence_enabled(&self) -> bool {
-        self.fence_switch.enabled(self.params.get("FENCE_ENABLE"))
+        self.fence_switch.enabled(self.params.get(FENCE_ENABLE))
     }
 
     /// MAV_CMD_DO_FENCE_ENABLE.
     pub(super) fn fence_command(&mut self, p1: f32) -> MavResult {
         let present = ardupilot_fence_present(&self.params, &self.fence);
-        let param = self.params.get("FENCE_ENABLE");
+        let param = self.params.get(FENCE_ENABLE);
         self.fence_switch.command(p1, param, present)
     }
 
@@ -56,7 +57,7 @@ impl ArduPlane {
         self.out.push_back(self.fence_monitor.status());
         let text = format!("{} breached", fence_names(check.new));
         self.text(MavSeverity::MAV_SEVERITY_NOTICE, &text);
-        match FenceAction::plane(self.params.get("FENCE_ACTION")) {
+        match FenceAction::plane(self.params.get(FENCE_ACTION)) {
             FenceAction::Rtl => {
                 self.set_mode(mode::RTL);
             }
@@ -65,7 +66,7 @@ impl ArduPlane {
                     self.set_mode(mode::RTL);
                     return;
                 };
-                let ret_alt = self.params.get("FENCE_RET_ALT") as f64;
+                let ret_alt = self.params.get(FENCE_RET_ALT) as f64;
                 let alt = if ret_alt > 0.0 {
                     ret_alt
                 } else {

@@ -3,6 +3,7 @@
 //! and loiter, GUIDED, LOITER and RTL loiters, CIRCLE's fixed bank, a glide
 //! with the throttle closed in the manual modes) and the battery failsafe.
 
+use super::parameters::*;
 use mavlink::dialects::ardupilotmega::{self as apm, MavSeverity};
 
 use super::{mode, ArduPlane, Takeoff, LOITER_RADIUS_DEFAULT, PHYSICS_DT};
@@ -148,7 +149,7 @@ impl ArduPlane {
             self.failsafe = true;
             self.text(MavSeverity::MAV_SEVERITY_CRITICAL, "Battery 1 is low");
             // 1 RTL; 2 Land, which without a landing sequence is RTL.
-            if matches!(self.params.get("BATT_FS_LOW_ACT") as i32, 1 | 2) {
+            if matches!(self.params.get(BATT_FS_LOW_ACT) as i32, 1 | 2) {
                 self.set_mode(mode::RTL);
             }
         }
@@ -170,7 +171,7 @@ impl ArduPlane {
             mode::TAKEOFF => self.takeoff_guidance(now),
             mode::CIRCLE if flying => Guidance::Bank {
                 // ModeCircle: a third of the roll limit, to the right.
-                bank: (self.params.get("ROLL_LIMIT_DEG") as f64 / 3.0).to_radians(),
+                bank: (self.params.get(ROLL_LIMIT_DEG) as f64 / 3.0).to_radians(),
                 alt: self.circle_alt,
             },
             mode::GUIDED | mode::LOITER | mode::RTL | mode::AUTO if flying => self.loiter(),
@@ -185,8 +186,8 @@ impl ArduPlane {
         let Some(wp) = self.wp else {
             return Guidance::Glide;
         };
-        let wp_loiter = self.params.get("WP_LOITER_RAD") as f64;
-        let rtl_radius = self.params.get("RTL_RADIUS") as f64;
+        let wp_loiter = self.params.get(WP_LOITER_RAD) as f64;
+        let rtl_radius = self.params.get(RTL_RADIUS) as f64;
         let (radius, clockwise) = if self.mode == mode::GUIDED && self.guided_radius > 1.0 {
             (self.guided_radius, self.loiter_dir > 0.0)
         } else if self.mode == mode::RTL && rtl_radius != 0.0 {
@@ -227,9 +228,9 @@ impl ArduPlane {
     /// climb on the heading to TKOFF_LVL_ALT, then the loiter point TKOFF_DIST
     /// ahead of the start at TKOFF_ALT, loitered at WP_LOITER_RAD once there.
     fn takeoff_guidance(&mut self, now: f64) -> Guidance {
-        let alt = self.params.get("TKOFF_ALT") as f64;
-        let dist = self.params.get("TKOFF_DIST") as f64;
-        let level_alt = self.params.get("TKOFF_LVL_ALT") as f64;
+        let alt = self.params.get(TKOFF_ALT) as f64;
+        let dist = self.params.get(TKOFF_DIST) as f64;
+        let level_alt = self.params.get(TKOFF_LVL_ALT) as f64;
         let here = Vec2::new(self.frame.pos.x, self.frame.pos.y);
         if self.takeoff.is_none() {
             let course = self.frame.course();
@@ -302,7 +303,7 @@ impl ArduPlane {
     }
 
     fn set_takeoff_wp(&mut self, xy: Vec2, alt: f64) {
-        self.loiter_dir = if self.params.get("WP_LOITER_RAD") < 0.0 {
+        self.loiter_dir = if self.params.get(WP_LOITER_RAD) < 0.0 {
             -1.0
         } else {
             1.0

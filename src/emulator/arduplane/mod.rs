@@ -16,6 +16,7 @@ use mavlink::MavHeader;
 mod commands;
 mod fence;
 mod flight;
+pub mod parameters;
 mod telemetry;
 
 use super::battery::Battery;
@@ -29,6 +30,7 @@ use super::reboot::{self, Reboot, Turnaround};
 use super::streams::{data_stream_request, sr0_param_of, stream_group_of, Streams, SR0_PARAMS};
 use super::telemetry::{command_ack, statustext, Snapshot};
 use crate::model::{GeoOrigin, Vec2};
+use parameters::*;
 
 pub use super::vehicle::VehicleFault;
 
@@ -124,7 +126,7 @@ pub struct ArduPlane {
     last_step: f64,
     last_heartbeat: Option<f64>,
     /// Parameters.
-    pub params: Params,
+    pub params: Params<Plane>,
     mode: u32,
     armed: bool,
     frame: FixedWing,
@@ -161,62 +163,13 @@ impl ArduPlane {
     /// A plane with system id `sysid` standing at `home` facing north,
     /// booted at `now`, with `flight_time_s` of battery.
     pub fn new(sysid: u8, home: GeoOrigin, flight_time_s: f64, now: f64) -> ArduPlane {
-        use apm::MavParamType::*;
-        // Firmware defaults (ArduPlane/config.h, Parameters.cpp) where SITL
-        // keeps them, SITL's Tools/autotest/default_params/plane.parm where
-        // it sets its own (speeds, limits, loiter radius).
-        let params = Params::new(&[
-            ("SYSID_THISMAV", sysid as f32, MAV_PARAM_TYPE_INT16),
-            ("SYSID_MYGCS", 255.0, MAV_PARAM_TYPE_INT16),
-            ("AIRSPEED_CRUISE", 22.0, MAV_PARAM_TYPE_REAL32),
-            ("AIRSPEED_MIN", 10.0, MAV_PARAM_TYPE_INT16),
-            ("AIRSPEED_MAX", 30.0, MAV_PARAM_TYPE_INT16),
-            ("ROLL_LIMIT_DEG", 65.0, MAV_PARAM_TYPE_REAL32),
-            ("PTCH_LIM_MAX_DEG", 25.0, MAV_PARAM_TYPE_REAL32),
-            ("PTCH_LIM_MIN_DEG", -20.0, MAV_PARAM_TYPE_REAL32),
-            ("TECS_CLMB_MAX", 5.0, MAV_PARAM_TYPE_REAL32),
-            ("TECS_SINK_MIN", 2.0, MAV_PARAM_TYPE_REAL32),
-            ("TECS_SINK_MAX", 5.0, MAV_PARAM_TYPE_REAL32),
-            ("WP_LOITER_RAD", 80.0, MAV_PARAM_TYPE_INT16),
-            ("RTL_RADIUS", 0.0, MAV_PARAM_TYPE_INT16),
-            ("RTL_ALTITUDE", 100.0, MAV_PARAM_TYPE_REAL32),
-            ("TKOFF_ALT", 50.0, MAV_PARAM_TYPE_REAL32),
-            ("TKOFF_DIST", 200.0, MAV_PARAM_TYPE_REAL32),
-            ("TKOFF_LVL_ALT", 10.0, MAV_PARAM_TYPE_REAL32),
-            (
-                "BATT_CAPACITY",
-                Battery::capacity_mah(flight_time_s) as f32,
-                MAV_PARAM_TYPE_INT32,
-            ),
-            // 0 None, 1 RTL, 2 Land (RTL without a landing sequence).
-            ("BATT_FS_LOW_ACT", 0.0, MAV_PARAM_TYPE_INT8),
-            // AC_Fence's parameters and ArduPlane's defaults
-            // (libraries/AC_Fence/AC_Fence.cpp): the polygon fence only,
-            // and no mode change out of the fence action until the breach
-            // clears (FENCE_OPTIONS bit 0).
-            ("FENCE_ENABLE", 0.0, MAV_PARAM_TYPE_INT8),
-            ("FENCE_TYPE", 4.0, MAV_PARAM_TYPE_INT8),
-            ("FENCE_ACTION", 1.0, MAV_PARAM_TYPE_INT8),
-            ("FENCE_ALT_MAX", 100.0, MAV_PARAM_TYPE_REAL32),
-            ("FENCE_ALT_MIN", -10.0, MAV_PARAM_TYPE_REAL32),
-            ("FENCE_RADIUS", 300.0, MAV_PARAM_TYPE_REAL32),
-            ("FENCE_MARGIN", 2.0, MAV_PARAM_TYPE_REAL32),
-            ("FENCE_TOTAL", 0.0, MAV_PARAM_TYPE_INT8),
-            ("FENCE_OPTIONS", 1.0, MAV_PARAM_TYPE_INT16),
-            ("FENCE_AUTOENABLE", 0.0, MAV_PARAM_TYPE_INT8),
-            ("FENCE_RET_RALLY", 0.0, MAV_PARAM_TYPE_INT8),
-            ("FENCE_RET_ALT", 0.0, MAV_PARAM_TYPE_INT16),
-            // AP_L1_Control: 0 scales every loiter radius by EAS2TAS².
-            ("NAVL1_LIM_BANK", 0.0, MAV_PARAM_TYPE_REAL32),
-            ("SIM_WIND_SPD", 0.0, MAV_PARAM_TYPE_REAL32),
-            ("SIM_WIND_DIR", 180.0, MAV_PARAM_TYPE_REAL32),
-            // Stream rates of SERIAL0 in Hz; ArduPlane's default is 1 Hz.
-            ("SR0_EXT_STAT", 1.0, MAV_PARAM_TYPE_INT16),
-            ("SR0_POSITION", 1.0, MAV_PARAM_TYPE_INT16),
-            ("SR0_EXTRA1", 1.0, MAV_PARAM_TYPE_INT16),
-            ("SR0_EXTRA2", 1.0, MAV_PARAM_TYPE_INT16),
-            ("SR0_EXTRA3", 1.0, MAV_PARAM_TYPE_INT16),
-        ]);
+        let mut params = Params::<Plane>::new();
+        // As SITL boots: the firmware's defaults, then sim_vehicle.py's
+        // defaults file (every name of which the table has: tested).
+        params.load_defaults(parameters::SITL_DEFAULTS);
+        params.put(SYSID_THISMAV, sysid as f32);
+        // The battery holds `flight_time_s` of flight (the battery model).
+        params.put(BATT_CAPACITY, Battery::capacity_mah(flight_time_s) as f32);
         let mut p = ArduPlane {
             sysid,
             home,
@@ -253,7 +206,9 @@ impl ArduPlane {
             out: VecDeque::new(),
         };
         for (name, group) in SR0_PARAMS {
-            p.streams.set_group(group, p.params.get(name), now);
+            if let Some(rate) = p.params.value_of(name) {
+                p.streams.set_group(group, rate, now);
+            }
         }
         p.text(
             MavSeverity::MAV_SEVERITY_INFO,
@@ -271,7 +226,9 @@ impl ArduPlane {
             self.reboot.silence(now + reboot::WATCHDOG_SILENT_S);
             self.streams = Streams::default();
             for (name, group) in SR0_PARAMS {
-                self.streams.set_group(group, self.params.get(name), now);
+                if let Some(rate) = self.params.value_of(name) {
+                    self.streams.set_group(group, rate, now);
+                }
             }
             let m = self.mode;
             self.mode = mode::INITIALISING;
@@ -376,7 +333,7 @@ impl ArduPlane {
     /// times EAS2TAS²), plus the L1 controller's overshoot.
     pub(super) fn flown_loiter_radius(&self, radius: f64) -> f64 {
         let e2t2 = crate::model::atmosphere::eas2tas(self.home.alt_m + self.frame.pos.z).powi(2);
-        let bank = (self.params.get("NAVL1_LIM_BANK") as f64).clamp(0.0, 89.0);
+        let bank = (self.params.get(NAVL1_LIM_BANK) as f64).clamp(0.0, 89.0);
         let v = self.limits().airspeed_cruise;
         let lat_acc = bank.to_radians().tan() * 9.80665;
         let scaled = if bank == 0.0 || v <= 0.0 || lat_acc <= 0.0 {
@@ -407,28 +364,28 @@ impl ArduPlane {
 
     /// The airframe limits from the parameters (and DO_CHANGE_SPEED).
     fn limits(&self) -> Limits {
-        let g = |n: &str| self.params.get(n) as f64;
+        let g = |k| self.params.get(k) as f64;
         let cruise = match self.mode {
-            mode::GUIDED | mode::AUTO => self.new_airspeed.unwrap_or(g("AIRSPEED_CRUISE")),
-            _ => g("AIRSPEED_CRUISE"),
+            mode::GUIDED | mode::AUTO => self.new_airspeed.unwrap_or(g(AIRSPEED_CRUISE)),
+            _ => g(AIRSPEED_CRUISE),
         };
         Limits {
-            airspeed_min: g("AIRSPEED_MIN"),
+            airspeed_min: g(AIRSPEED_MIN),
             airspeed_cruise: cruise,
-            airspeed_max: g("AIRSPEED_MAX"),
-            bank_max: g("ROLL_LIMIT_DEG").to_radians(),
-            climb_max: g("TECS_CLMB_MAX"),
-            sink_min: g("TECS_SINK_MIN"),
-            sink_max: g("TECS_SINK_MAX"),
-            pitch_max: g("PTCH_LIM_MAX_DEG").to_radians(),
-            pitch_min: g("PTCH_LIM_MIN_DEG").to_radians(),
+            airspeed_max: g(AIRSPEED_MAX),
+            bank_max: g(ROLL_LIMIT_DEG).to_radians(),
+            climb_max: g(TECS_CLMB_MAX),
+            sink_min: g(TECS_SINK_MIN),
+            sink_max: g(TECS_SINK_MAX),
+            pitch_max: g(PTCH_LIM_MAX_DEG).to_radians(),
+            pitch_min: g(PTCH_LIM_MIN_DEG).to_radians(),
         }
     }
 
     /// Wind the simulator blows: SIM_WIND_SPD m/s from SIM_WIND_DIR degrees.
     fn wind(&self) -> Vec2 {
-        let speed = self.params.get("SIM_WIND_SPD") as f64;
-        let from = (self.params.get("SIM_WIND_DIR") as f64).to_radians();
+        let speed = self.params.get(SIM_WIND_SPD) as f64;
+        let from = (self.params.get(SIM_WIND_DIR) as f64).to_radians();
         Vec2::new(-from.sin(), -from.cos()) * speed
     }
 
@@ -498,8 +455,8 @@ impl ArduPlane {
     /// streams); returns its index.
     pub fn set_param(&mut self, name: &str, value: f32, now: f64) -> Result<usize, ParamError> {
         let i = self.params.set(name, value)?;
-        if let Some(g) = stream_group_of(name) {
-            self.streams.set_group(g, self.params.get(name), now);
+        if let (Some(g), Some(rate)) = (stream_group_of(name), self.params.value_of(name)) {
+            self.streams.set_group(g, rate, now);
         }
         Ok(i)
     }

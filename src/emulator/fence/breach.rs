@@ -7,6 +7,7 @@
 //! (ArduCopter/fence.cpp, ArduPlane/fence.cpp, PX4's GF_ACTION in
 //! src/modules/navigator/geofence_params.c).
 
+use crate::emulator::params::{ArduPilotFence, Params};
 use mavlink::dialects::ardupilotmega::{
     self as apm, FenceBreach, FenceMitigate, MavMessage, MavResult,
 };
@@ -173,14 +174,14 @@ impl<'a> Limits<'a> {
     /// ArduPilot's fences (Copter and Plane) as its FENCE_TYPE,
     /// FENCE_ALT_MAX, FENCE_RADIUS and FENCE_OPTIONS parameters set them,
     /// over `zones`.
-    pub fn ardupilot(params: &crate::emulator::params::Params, zones: &'a [Zone]) -> Limits<'a> {
-        let configured = params.get("FENCE_TYPE") as i32 as u8;
+    pub fn ardupilot<T: ArduPilotFence>(params: &Params<T>, zones: &'a [Zone]) -> Limits<'a> {
+        let configured = params.get(T::FENCE_TYPE) as i32 as u8;
         Limits {
             enabled: configured & (TYPE_ALT_MAX | TYPE_CIRCLE | TYPE_POLYGON),
-            alt_max_m: params.get("FENCE_ALT_MAX") as f64,
-            radius_m: params.get("FENCE_RADIUS") as f64,
+            alt_max_m: params.get(T::FENCE_ALT_MAX) as f64,
+            radius_m: params.get(T::FENCE_RADIUS) as f64,
             zones,
-            union: (params.get("FENCE_OPTIONS") as i32) & 2 != 0,
+            union: (params.get(T::FENCE_OPTIONS) as i32) & 2 != 0,
         }
     }
 }
@@ -188,11 +189,11 @@ impl<'a> Limits<'a> {
 /// ArduPilot has a fence to switch on (MAV_CMD_DO_FENCE_ENABLE): its
 /// FENCE_TYPE holds the altitude or circle fence, or the polygon type and
 /// an uploaded fence.
-pub fn ardupilot_fence_present(
-    params: &crate::emulator::params::Params,
+pub fn ardupilot_fence_present<T: ArduPilotFence>(
+    params: &Params<T>,
     store: &super::protocol::FenceServer,
 ) -> bool {
-    let configured = params.get("FENCE_TYPE") as i32 as u8;
+    let configured = params.get(T::FENCE_TYPE) as i32 as u8;
     configured & (TYPE_ALT_MAX | TYPE_CIRCLE) != 0
         || (configured & TYPE_POLYGON != 0 && !store.items().is_empty())
 }

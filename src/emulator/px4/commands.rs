@@ -6,6 +6,7 @@
 
 #![allow(deprecated)]
 
+use super::parameters::*;
 use mavlink::dialects::ardupilotmega::{self as apm, MavCmd, MavFrame, MavResult, MavSeverity};
 
 use super::{Nav, Orbit, Px4, RtlStage, FORCE_ARM, LINK_API, LINK_GCS, ORBIT_EXECUTION_STATUS};
@@ -63,7 +64,7 @@ impl Px4 {
                 self.leg_speed = None;
             }
             Nav::Takeoff => {
-                let alt = self.params.get("MIS_TAKEOFF_ALT") as f64;
+                let alt = self.params.get(MIS_TAKEOFF_ALT) as f64;
                 self.target = Some(Enu::new(self.frame.pos.x, self.frame.pos.y, alt));
             }
             Nav::Offboard => self.target = Some(self.frame.pos),
@@ -130,7 +131,7 @@ impl Px4 {
                 let alt = if p[6].is_finite() {
                     p[6] as f64 - self.home.alt_m
                 } else {
-                    let alt = self.params.get("MIS_TAKEOFF_ALT");
+                    let alt = self.params.get(MIS_TAKEOFF_ALT);
                     self.text(
                         MavSeverity::MAV_SEVERITY_INFO,
                         &format!("Using default takeoff altitude: {alt:.1} m"),
@@ -234,7 +235,7 @@ impl Px4 {
     }
 
     fn orbit_command(&mut self, p: [f32; 7], int: Option<IntPos>, now: f64) -> MavResult {
-        let max = self.params.get("MC_ORBIT_RAD_MAX") as f64;
+        let max = self.params.get(MC_ORBIT_RAD_MAX) as f64;
         let radius = if p[0].is_finite() { p[0] as f64 } else { 10.0 };
         if !(1.0..=max).contains(&radius.abs()) {
             return MavResult::MAV_RESULT_DENIED;

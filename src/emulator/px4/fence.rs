@@ -6,6 +6,7 @@
 //! STATUSTEXT's wording is not verified against PX4 SITL; PX4 streams no
 //! FENCE_STATUS.
 
+use super::parameters::*;
 use mavlink::dialects::ardupilotmega::MavSeverity;
 
 use super::{Nav, Px4};
@@ -32,8 +33,8 @@ impl Px4 {
                 zones(self.fence.items(), &self.home),
             );
         }
-        let hor = self.params.get("GF_MAX_HOR_DIST") as f64;
-        let ver = self.params.get("GF_MAX_VER_DIST") as f64;
+        let hor = self.params.get(GF_MAX_HOR_DIST) as f64;
+        let ver = self.params.get(GF_MAX_VER_DIST) as f64;
         let mut enabled = TYPE_POLYGON;
         if hor > 0.0 {
             enabled |= TYPE_CIRCLE;
@@ -56,7 +57,7 @@ impl Px4 {
         if check.new == 0 || !self.armed || self.frame.on_ground() {
             return;
         }
-        let Some(action) = FenceAction::px4(self.params.get("GF_ACTION")) else {
+        let Some(action) = FenceAction::px4(self.params.get(GF_ACTION)) else {
             return;
         };
         self.text(MavSeverity::MAV_SEVERITY_CRITICAL, "Geofence breached");

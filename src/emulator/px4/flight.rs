@@ -4,6 +4,7 @@
 
 #![allow(deprecated)]
 
+use super::parameters::*;
 use mavlink::dialects::ardupilotmega::{self as apm, MavMessage, MavSeverity};
 
 use super::{
@@ -141,7 +142,7 @@ impl Px4 {
         };
         let mut lim = lim;
         if self.nav == Nav::Takeoff {
-            lim.climb_mps = self.params.get("MPC_TKO_SPEED") as f64;
+            lim.climb_mps = self.params.get(MPC_TKO_SPEED) as f64;
         }
         self.frame.step(PHYSICS_DT, sp, &lim);
         self.battery
@@ -186,15 +187,15 @@ impl Px4 {
 
     fn land_rate(&self) -> f64 {
         if self.frame.pos.z > LAND_SLOW_ALT_M {
-            self.params.get("MPC_Z_VEL_MAX_DN") as f64
+            self.params.get(MPC_Z_VEL_MAX_DN) as f64
         } else {
-            self.params.get("MPC_LAND_SPEED") as f64
+            self.params.get(MPC_LAND_SPEED) as f64
         }
     }
 
     fn rtl_setpoint(&mut self) -> Setpoint {
         let pos = self.frame.pos;
-        let ret_alt = (self.params.get("RTL_RETURN_ALT") as f64).max(pos.z);
+        let ret_alt = (self.params.get(RTL_RETURN_ALT) as f64).max(pos.z);
         match self.rtl {
             RtlStage::Climb => {
                 if pos.z >= ret_alt - 0.5 || self.frame.on_ground() {
@@ -227,7 +228,7 @@ impl Px4 {
         };
         let r = o.radius.abs();
         let dir = o.radius.signum();
-        let acc = self.params.get("MPC_ACC_HOR") as f64;
+        let acc = self.params.get(MPC_ACC_HOR) as f64;
         let v = (o.speed * ORBIT_SPEED_FACTOR).min((acc * r).sqrt());
         let d = self.frame.pos - o.centre;
         let dist = d.x.hypot(d.y).max(1e-3);
@@ -249,7 +250,7 @@ impl Px4 {
             && self
                 .setpoints
                 .back()
-                .is_none_or(|t| now - t > self.params.get("COM_OF_LOSS_T") as f64)
+                .is_none_or(|t| now - t > self.params.get(COM_OF_LOSS_T) as f64)
         {
             self.text(
                 MavSeverity::MAV_SEVERITY_CRITICAL,
@@ -263,10 +264,10 @@ impl Px4 {
         // Remaining flight time below the time to return (COM_FLTT_LOW_ACT:
         // return), or the battery critical (COM_LOW_BAT_ACT).
         let home_dist = Vec2::new(self.frame.pos.x, self.frame.pos.y).norm();
-        let to_home = home_dist / self.params.get("MPC_XY_CRUISE").max(0.5) as f64
-            + self.frame.pos.z / self.params.get("MPC_Z_VEL_MAX_DN").max(0.1) as f64;
+        let to_home = home_dist / self.params.get(MPC_XY_CRUISE).max(0.5) as f64
+            + self.frame.pos.z / self.params.get(MPC_Z_VEL_MAX_DN).max(0.1) as f64;
         let left = self.battery.time_remaining_s() as f64 / self.battery.drain_factor.max(1e-6);
-        let critical = self.battery.remaining() < self.params.get("BAT_CRIT_THR") as f64;
+        let critical = self.battery.remaining() < self.params.get(BAT_CRIT_THR) as f64;
         if left < to_home * 1.2 + 30.0 {
             self.failsafe = true;
             self.text(
@@ -277,7 +278,7 @@ impl Px4 {
         } else if critical {
             self.failsafe = true;
             self.text(MavSeverity::MAV_SEVERITY_CRITICAL, "Battery level critical");
-            match self.params.get("COM_LOW_BAT_ACT") as i32 {
+            match self.params.get(COM_LOW_BAT_ACT) as i32 {
                 2 => self.enter(Nav::Land, now),
                 1 | 3 => self.enter(Nav::Rtl, now),
                 _ => {}
@@ -297,14 +298,14 @@ impl Px4 {
             matches!(self.nav, Nav::Land) || self.nav == Nav::Rtl && self.rtl == RtlStage::Descend;
         let taking_off = matches!(self.nav, Nav::Takeoff)
             || self.target.is_some_and(|t| t.z > 0.5) && self.nav == Nav::Hold;
-        if landing && now - since >= self.params.get("COM_DISARM_LAND") as f64 {
+        if landing && now - since >= self.params.get(COM_DISARM_LAND) as f64 {
             self.disarm("Disarmed by landing");
             self.failsafe = false;
             self.target = Some(self.frame.pos);
             self.enter(Nav::Hold, now);
         } else if !landing
             && !taking_off
-            && now - self.armed_at.max(since) >= self.params.get("COM_DISARM_PRFLT") as f64
+            && now - self.armed_at.max(since) >= self.params.get(COM_DISARM_PRFLT) as f64
         {
             self.disarm("Disarmed by auto preflight disarming");
         }

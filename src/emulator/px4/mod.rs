@@ -16,6 +16,7 @@ use mavlink::MavHeader;
 mod commands;
 mod fence;
 mod flight;
+pub mod parameters;
 
 use super::battery::Battery;
 use super::boot::Boot;
@@ -27,6 +28,7 @@ use super::streams::{ids, Streams};
 use super::telemetry::{self, Snapshot};
 use super::vehicle::{Link, Vehicle, VehicleFault};
 use crate::model::GeoOrigin;
+use parameters::*;
 
 /// The API (onboard) link: PX4 SITL's local port 14580 + i to 14540 + i.
 pub const LINK_API: u8 = 0;
@@ -118,7 +120,7 @@ pub struct Px4 {
     last_step: f64,
     last_heartbeat: Option<f64>,
     /// Parameters.
-    pub params: Params,
+    pub params: Params<Px4Table>,
     nav: Nav,
     armed: bool,
     armed_at: f64,
@@ -155,42 +157,14 @@ impl Px4 {
     /// A PX4 quad with system id `sysid` at `home`, booted at `now`, with
     /// `flight_time_s` of battery.
     pub fn new(sysid: u8, home: GeoOrigin, flight_time_s: f64, now: f64) -> Px4 {
-        use apm::MavParamType::*;
-        let params = Params::new(&[
-            ("MAV_SYS_ID", sysid as f32, MAV_PARAM_TYPE_INT32),
-            ("MIS_TAKEOFF_ALT", 2.5, MAV_PARAM_TYPE_REAL32),
-            ("MPC_XY_CRUISE", 5.0, MAV_PARAM_TYPE_REAL32),
-            ("MPC_XY_VEL_MAX", 12.0, MAV_PARAM_TYPE_REAL32),
-            ("MPC_ACC_HOR", 3.0, MAV_PARAM_TYPE_REAL32),
-            ("MPC_Z_VEL_MAX_UP", 3.0, MAV_PARAM_TYPE_REAL32),
-            ("MPC_Z_VEL_MAX_DN", 1.5, MAV_PARAM_TYPE_REAL32),
-            ("MPC_TKO_SPEED", 1.5, MAV_PARAM_TYPE_REAL32),
-            ("MPC_LAND_SPEED", 0.7, MAV_PARAM_TYPE_REAL32),
-            ("MC_ORBIT_RAD_MAX", 1000.0, MAV_PARAM_TYPE_REAL32),
-            ("RTL_RETURN_ALT", 60.0, MAV_PARAM_TYPE_REAL32),
-            ("RTL_DESCEND_ALT", 30.0, MAV_PARAM_TYPE_REAL32),
-            ("NAV_LOITER_RAD", 80.0, MAV_PARAM_TYPE_REAL32),
-            ("NAV_ACC_RAD", 10.0, MAV_PARAM_TYPE_REAL32),
-            ("COM_DISARM_LAND", 2.0, MAV_PARAM_TYPE_REAL32),
-            ("COM_DISARM_PRFLT", 10.0, MAV_PARAM_TYPE_REAL32),
-            ("COM_OF_LOSS_T", 1.0, MAV_PARAM_TYPE_REAL32),
-            ("COM_LOW_BAT_ACT", 3.0, MAV_PARAM_TYPE_INT32),
-            ("BAT_LOW_THR", 0.15, MAV_PARAM_TYPE_REAL32),
-            ("BAT_CRIT_THR", 0.07, MAV_PARAM_TYPE_REAL32),
-            (
-                "BAT1_CAPACITY",
-                Battery::capacity_mah(flight_time_s) as f32,
-                MAV_PARAM_TYPE_REAL32,
-            ),
-            // The geofence (src/modules/navigator/geofence_params.c).
-            ("GF_ACTION", 2.0, MAV_PARAM_TYPE_INT32),
-            ("GF_ALTMODE", 0.0, MAV_PARAM_TYPE_INT32),
-            ("GF_SOURCE", 0.0, MAV_PARAM_TYPE_INT32),
-            ("GF_COUNT", -1.0, MAV_PARAM_TYPE_INT32),
-            ("GF_MAX_HOR_DIST", 0.0, MAV_PARAM_TYPE_REAL32),
-            ("GF_MAX_VER_DIST", 0.0, MAV_PARAM_TYPE_REAL32),
-            ("GF_PREDICT", 0.0, MAV_PARAM_TYPE_INT32),
-        ]);
+        let mut params = Params::<Px4Table>::new();
+        // As PX4 SITL boots: the firmware's defaults, then what the
+        // startup scripts set (every name of which the table has: tested).
+        params.load_defaults(parameters::SITL_STARTUP);
+        // rcS: MAV_SYS_ID is the instance + 1.
+        params.put(MAV_SYS_ID, sysid as f32);
+        // The battery holds `flight_time_s` of flight (the battery model).
+        params.put(BAT1_CAPACITY, Battery::capacity_mah(flight_time_s) as f32);
         let mut v = Px4 {
             sysid,
             home,
@@ -300,13 +274,13 @@ impl Px4 {
     fn limits(&self) -> Limits {
         let speed = self
             .leg_speed
-            .unwrap_or(self.params.get("MPC_XY_CRUISE") as f64)
-            .min(self.params.get("MPC_XY_VEL_MAX") as f64);
+            .unwrap_or(self.params.get(MPC_XY_CRUISE) as f64)
+            .min(self.params.get(MPC_XY_VEL_MAX) as f64);
         Limits {
             speed_mps: speed,
-            climb_mps: self.params.get("MPC_Z_VEL_MAX_UP") as f64,
-            descent_mps: self.params.get("MPC_Z_VEL_MAX_DN") as f64,
-            accel_mps2: self.params.get("MPC_ACC_HOR") as f64,
+            climb_mps: self.params.get(MPC_Z_VEL_MAX_UP) as f64,
+            descent_mps: self.params.get(MPC_Z_VEL_MAX_DN) as f64,
+            accel_mps2: self.params.get(MPC_ACC_HOR) as f64,
         }
     }
 
@@ -340,16 +314,7 @@ impl Px4 {
             return;
         }
         if let Some(req) = self.params.request(msg, self.sysid, Encoding::Bytewise) {
-            // PX4 answers a read on its link and broadcasts a new value on
-            // every link.
-            let to = match req {
-                ParamRequest::Set { .. } => Link::All,
-                _ => Link::Only(link),
-            };
-            let params = &mut self.params;
-            for i in req.serve(params.len(), |name, value| params.set(name, value).ok()) {
-                self.param_value(to, i);
-            }
+            self.param_request(link, header, msg, req);
             return;
         }
         match msg {
@@ -383,6 +348,70 @@ impl Px4 {
                 self.setpoint_global(t, now);
             }
             _ => {}
+        }
+    }
+
+    /// The parameter protocol as PX4 serves it
+    /// (src/modules/mavlink/mavlink_parameters.cpp, `handle_message`):
+    /// only for its own system id (not 0); a read answered on its link, a
+    /// new value on every link; a PARAM_SET whose type is not the
+    /// parameter's ignored; an unknown name or index answered with
+    /// PARAM_ERROR DOES_NOT_EXIST to the sender, on its link.
+    fn param_request(&mut self, link: u8, header: &MavHeader, msg: &MavMessage, req: ParamRequest) {
+        use apm::MavParamType::{MAV_PARAM_TYPE_INT32, MAV_PARAM_TYPE_REAL32};
+        let target = match msg {
+            MavMessage::PARAM_REQUEST_LIST(p) => p.target_system,
+            MavMessage::PARAM_REQUEST_READ(p) => p.target_system,
+            MavMessage::PARAM_SET(p) => p.target_system,
+            _ => return,
+        };
+        if target != self.sysid {
+            return;
+        }
+        let error = |id: &str, index: i16| {
+            MavMessage::PARAM_ERROR(apm::PARAM_ERROR_DATA {
+                target_system: header.system_id as u8,
+                target_component: header.component_id,
+                param_id: id.into(),
+                param_index: index,
+                error: apm::MavParamError::MAV_PARAM_ERROR_DOES_NOT_EXIST,
+            })
+        };
+        match req {
+            ParamRequest::List => {
+                for i in 0..self.params.len() {
+                    self.param_value(Link::Only(link), i);
+                }
+            }
+            ParamRequest::Read(i) => self.param_value(Link::Only(link), i),
+            ParamRequest::ReadUnknown(name, index) => {
+                let m = if index >= 0 {
+                    error("", index)
+                } else {
+                    error(&name, -1)
+                };
+                self.out.push_back((Link::Only(link), m));
+            }
+            ParamRequest::Set {
+                name,
+                value,
+                wire_kind,
+            } => {
+                let Some(i) = self.params.find(&name) else {
+                    self.out.push_back((Link::Only(link), error(&name, -1)));
+                    return;
+                };
+                let kind = self.params.at(i).map(|p| p.kind);
+                let int = kind == Some(MAV_PARAM_TYPE_INT32);
+                let matches = if int {
+                    wire_kind == MAV_PARAM_TYPE_INT32
+                } else {
+                    wire_kind == MAV_PARAM_TYPE_REAL32
+                };
+                if matches && self.params.set(&name, value).is_ok() {
+                    self.param_value(Link::All, i);
+                }
+            }
         }
     }
 
