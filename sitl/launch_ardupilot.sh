@@ -60,20 +60,32 @@ while [ $# -gt 0 ]; do
     *) usage ;;
   esac
 done
+# The paths of the ArduPilot tree this launcher uses, all of them (relative
+# to ARDUPILOT; tests/sitl_standins/layout.txt lists the real tree's).
+# sim_vehicle.py's defaults for the default frames come from Tools/autotest/
+# pysim/vehicleinfo.py: ArduCopter "+" and "quad" take default_params/
+# copter.parm, ArduPlane "plane" models/plane.parm (there is no
+# default_params/plane.parm, and SITL given a missing defaults file exits
+# "Failed to load defaults").
+COPTER_BIN=build/sitl/bin/arducopter
+PLANE_BIN=build/sitl/bin/arduplane
+SIM_VEHICLE_PY=Tools/autotest/sim_vehicle.py
+COPTER_DEFAULTS=Tools/autotest/default_params/copter.parm
+PLANE_DEFAULTS=Tools/autotest/models/plane.parm
 [ -f "$MISSION" ] || bad "no mission file $MISSION"
 case $LEADER_VEHICLE in ArduPlane | ArduCopter) ;; *) bad "--leaders ArduPlane or ArduCopter, got $LEADER_VEHICLE" ;; esac
 case $CHECK_TIMEOUT in '' | *[!0-9]*) bad "--timeout takes whole seconds, got $CHECK_TIMEOUT" ;; esac
 if [ -n "$SIM_VEHICLE_MODE" ]; then
   case $SPEEDUP in '' | *[!0-9]* | 0) bad "--speedup must be a whole number >= 1 for sim_vehicle.py, got $SPEEDUP" ;; esac
-  SIM_VEHICLE="$ARDUPILOT/Tools/autotest/sim_vehicle.py"
+  SIM_VEHICLE="$ARDUPILOT/$SIM_VEHICLE_PY"
   [ -x "$SIM_VEHICLE" ] || die "no $SIM_VEHICLE: is $ARDUPILOT an ArduPilot checkout?"
 else
   [[ $SPEEDUP =~ ^[0-9]+([.][0-9]+)?$ ]] && [[ ! $SPEEDUP =~ ^0+([.]0+)?$ ]] ||
     bad "--speedup must be a number > 0, got $SPEEDUP"
 fi
-for bin in arducopter arduplane; do
-  [ -x "$ARDUPILOT/build/sitl/bin/$bin" ] ||
-    die "no $ARDUPILOT/build/sitl/bin/$bin: build it first (cd $ARDUPILOT && ./waf configure --board sitl && ./waf copter plane)"
+for bin in "$COPTER_BIN" "$PLANE_BIN"; do
+  [ -x "$ARDUPILOT/$bin" ] ||
+    die "no $ARDUPILOT/$bin: build it first (cd $ARDUPILOT && ./waf configure --board sitl && ./waf copter plane)"
 done
 fleet_tools
 mkdir -p "$WORK/logs"
@@ -83,14 +95,13 @@ fleet_key "$KEY" "$WORK"
 trap stop_all EXIT
 trap 'exit 130' INT TERM
 
-# What sim_vehicle.py passes for the default frames (Tools/autotest/pysim/
-# vehicleinfo.py: ArduCopter "quad" is model "+" with
-# default_params/copter.parm, ArduPlane "plane" is model "plane" with
-# default_params/plane.parm).
+# What sim_vehicle.py passes for the default frames (vehicleinfo.py:
+# ArduCopter "quad" is model "+", ArduPlane "plane" model "plane", with the
+# defaults files above).
 vehicle_of() { if [ "$1" = leader ]; then echo "$LEADER_VEHICLE"; else echo ArduCopter; fi; }
-binary_of() { case $1 in ArduPlane) echo arduplane ;; *) echo arducopter ;; esac; }
+binary_of() { case $1 in ArduPlane) echo "$PLANE_BIN" ;; *) echo "$COPTER_BIN" ;; esac; }
 model_of() { case $1 in ArduPlane) echo plane ;; *) echo + ;; esac; }
-defaults_of() { case $1 in ArduPlane) echo plane.parm ;; *) echo copter.parm ;; esac; }
+defaults_of() { case $1 in ArduPlane) echo "$PLANE_DEFAULTS" ;; *) echo "$COPTER_DEFAULTS" ;; esac; }
 
 # sitl_direct: one SITL binary per drone, in WORK/ardupilot/instance_I, its
 # parent this script (the subshell execs it): it exits when this script
@@ -101,12 +112,12 @@ sitl_direct() {
   local i sysid role _index lat lon alt _rest vehicle defaults dir
   while IFS=$'\t' read -r i sysid role _index lat lon alt _rest; do
     vehicle=$(vehicle_of "$role")
-    defaults="$ARDUPILOT/Tools/autotest/default_params/$(defaults_of "$vehicle")"
+    defaults="$ARDUPILOT/$(defaults_of "$vehicle")"
     [ -f "$defaults" ] || die "no $defaults: is $ARDUPILOT an ArduPilot checkout?"
     dir="$WORK/ardupilot/instance_$i"
     mkdir -p "$dir"
     start "sitl-$sysid" bash -c 'cd "$1" && shift && exec "$@"' sitl "$dir" \
-      "$ARDUPILOT/build/sitl/bin/$(binary_of "$vehicle")" -w \
+      "$ARDUPILOT/$(binary_of "$vehicle")" -w \
       --model "$(model_of "$vehicle")" --speedup "$SPEEDUP" --defaults "$defaults" \
       -I "$i" --sysid "$sysid" --home "$lat,$lon,$alt,0"
   done <"$WORK/layout.tsv"

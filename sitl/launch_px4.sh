@@ -63,8 +63,15 @@ LEADER_MODEL=${LEADER_MODEL:-$MODEL}
 case $CHECK_TIMEOUT in '' | *[!0-9]*) bad "--timeout takes whole seconds, got $CHECK_TIMEOUT" ;; esac
 [[ $SPEEDUP =~ ^[0-9]+([.][0-9]+)?$ ]] && [[ ! $SPEEDUP =~ ^0+([.]0+)?$ ]] ||
   bad "--speedup must be a number > 0, got $SPEEDUP"
-BUILD="$PX4/build/$TARGET"
-[ -x "$BUILD/bin/px4" ] || die "no $BUILD/bin/px4: build it first (cd $PX4 && make $TARGET)"
+# The paths of the PX4 tree this launcher uses, all of them (relative to
+# PX4; tests/sitl_standins/layout.txt lists the real build's): the build
+# directory of TARGET, its px4 binary and the ROMFS it copies to etc/, where
+# px4 runs etc/init.d-posix/rcS (platforms/posix/src/px4/common/main.cpp).
+PX4_BUILD=build/$TARGET
+PX4_BIN=bin/px4
+PX4_ROOTFS=etc
+BUILD="$PX4/$PX4_BUILD"
+[ -x "$BUILD/$PX4_BIN" ] || die "no $BUILD/$PX4_BIN: build it first (cd $PX4 && make $TARGET)"
 fleet_tools
 mkdir -p "$WORK/logs"
 WORK=$(cd "$WORK" && pwd)
@@ -91,7 +98,7 @@ while IFS=$'\t' read -r i sysid role _index lat lon alt _rest; do
     cd "$dir"
     export PX4_SIM_MODEL=$model PX4_HOME_LAT=$lat PX4_HOME_LON=$lon PX4_HOME_ALT=$alt
     export PX4_SIM_SPEED_FACTOR=$SPEEDUP
-    exec "$BUILD/bin/px4" -i "$i" -d "$BUILD/etc"
+    exec "$BUILD/$PX4_BIN" -i "$i" -d "$BUILD/$PX4_ROOTFS"
   ) >"$WORK/logs/px4-$sysid.log" 2>&1 </dev/null &
   PIDS+=($!)
 done <"$WORK/layout.tsv"

@@ -268,15 +268,30 @@ fn px4_launcher_check_passes_with_one_px4_per_drone() {
 
 #[test]
 fn a_check_that_runs_out_of_time_fails_saying_what_was_missing() {
-    let (out, text, _) = ardupilot("timeout", &["--timeout", "2"], Duration::from_secs(180));
+    // No time at all: the check gives up before it hears a single report,
+    // however far the fleet got while the launcher started it, so the
+    // verdict and every line of it are the same on any machine.
+    let (out, text, _) = ardupilot("timeout", &["--timeout", "0"], Duration::from_secs(180));
     assert_eq!(out.status.code(), Some(1), "{text}");
-    assert!(text.contains("\ncheck FAILED after"), "{text}");
-    assert!(text.contains("coverage: at most"), "{text}");
     assert!(
-        text.contains("never with them: coalition 0 sector 0"),
+        text.contains("\ncheck FAILED after 0 s of wall time"),
         "{text}"
     );
-    assert!(text.contains("leader of coalition 1: "), "{text}");
+    assert!(
+        text.contains(
+            "coverage: at most 0 of 4 places held at once; never with them: \
+             coalition 0 sector 0, coalition 0 sector 1, coalition 1 sector 0, coalition 1 sector 1"
+        ),
+        "{text}"
+    );
+    for k in 0..2 {
+        assert!(
+            text.contains(&format!(
+                "leader of coalition {k}: no leader heard, at most 0 of 360 deg round its centre"
+            )),
+            "{text}"
+        );
+    }
     sitl_ports_free(true);
 }
 
@@ -548,5 +563,123 @@ fn a_bad_mission_or_argument_stops_a_launcher_with_exit_2_saying_why() {
             text.contains(says),
             "{script}: expected {says:?} in\n{text}"
         );
+    }
+}
+
+/// The real trees' paths of tests/sitl_standins/layout.txt: (tree, path).
+fn real_layout() -> Vec<(String, String)> {
+    let text = std::fs::read_to_string(repo().join("tests/sitl_standins/layout.txt")).unwrap();
+    text.lines()
+        .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
+        .map(|l| {
+            let f: Vec<&str> = l.split_whitespace().collect();
+            assert_eq!(f.len(), 3, "layout.txt: {l:?} is not TREE PATH STAND-IN");
+            (f[0].to_owned(), f[1].to_owned())
+        })
+        .collect()
+}
+
+/// Every file (or link) under `dir`, relative to it.
+fn files_under(dir: &Path, rel: &Path, out: &mut Vec<String>) {
+    for e in std::fs::read_dir(dir.join(rel)).unwrap() {
+        let e = e.unwrap();
+        let p = rel.join(e.file_name());
+        if e.file_type().unwrap().is_dir() {
+            files_under(dir, &p, out);
+        } else {
+            out.push(p.to_str().unwrap().to_owned());
+        }
+    }
+}
+
+/// `NAME=VALUE` assignments of tree paths in a launcher: the lines it
+/// declares the real tree's paths with.
+fn tree_paths(script: &str) -> std::collections::BTreeMap<String, String> {
+    let text = std::fs::read_to_string(repo().join("sitl").join(script)).unwrap();
+    text.lines()
+        .filter_map(|l| l.split_once('='))
+        .filter(|(k, v)| {
+            k.chars()
+                .all(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || c == '_')
+                && ["_BIN", "_PY", "_DEFAULTS", "_BUILD", "_ROOTFS"]
+                    .iter()
+                    .any(|s| k.ends_with(s))
+                && !v.starts_with('"')
+        })
+        .map(|(k, v)| (k.to_owned(), v.to_owned()))
+        .collect()
+}
+
+#[test]
+fn the_stand_in_trees_hold_the_real_layout_and_the_launchers_name_nothing_else() {
+    let layout = real_layout();
+    // The stand-in trees hold exactly the listed paths: nothing the real
+    // trees lack can make a launcher pass here.
+    let t = trees(&scratch("layout"));
+    let mut made = Vec::new();
+    files_under(&t, Path::new(""), &mut made);
+    made.sort();
+    let mut listed: Vec<String> = layout.iter().map(|(t, p)| format!("{t}/{p}")).collect();
+    listed.sort();
+    assert_eq!(made, listed);
+    // ArduPilot's defaults files as sim_vehicle.py's vehicleinfo.py names
+    // them (there is no default_params/plane.parm).
+    let has = |tree: &str, path: &str| layout.iter().any(|(t, p)| t == tree && p == path);
+    assert!(has("ardupilot", "Tools/autotest/models/plane.parm"));
+    assert!(has(
+        "ardupilot",
+        "Tools/autotest/default_params/copter.parm"
+    ));
+    assert!(!has(
+        "ardupilot",
+        "Tools/autotest/default_params/plane.parm"
+    ));
+    // Every tree path a launcher declares is in the real layout, and the
+    // launchers reach into the trees only through those declarations.
+    let ap = tree_paths("launch_ardupilot.sh");
+    assert_eq!(
+        ap.keys().collect::<Vec<_>>(),
+        [
+            "COPTER_BIN",
+            "COPTER_DEFAULTS",
+            "PLANE_BIN",
+            "PLANE_DEFAULTS",
+            "SIM_VEHICLE_PY"
+        ]
+    );
+    for (name, path) in &ap {
+        assert!(
+            has("ardupilot", path),
+            "launch_ardupilot.sh {name}={path} is not in the real tree"
+        );
+    }
+    let px4 = tree_paths("launch_px4.sh");
+    let build = px4["PX4_BUILD"].replace("$TARGET", "px4_sitl_default");
+    let bin = format!("{build}/{}", px4["PX4_BIN"]);
+    assert!(
+        has("px4", &bin),
+        "launch_px4.sh's {bin} is not in the real build"
+    );
+    let rootfs = format!("{build}/{}/", px4["PX4_ROOTFS"]);
+    for needed in [
+        "init.d-posix/rcS",
+        "init.d-posix/airframes/10040_sihsim_quadx",
+    ] {
+        assert!(has("px4", &format!("{rootfs}{needed}")), "{rootfs}{needed}");
+    }
+    for (script, root) in [
+        ("launch_ardupilot.sh", "$ARDUPILOT/"),
+        ("launch_px4.sh", "$PX4/"),
+    ] {
+        let text = std::fs::read_to_string(repo().join("sitl").join(script)).unwrap();
+        for (at, _) in text.match_indices(root) {
+            let next = text[at + root.len()..].chars().next();
+            assert_eq!(
+                next,
+                Some('$'),
+                "{script} names a path under {root} directly: {}",
+                text[at..].lines().next().unwrap()
+            );
+        }
     }
 }

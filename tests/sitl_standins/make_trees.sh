@@ -1,34 +1,27 @@
 #!/usr/bin/env bash
-# Make a fake ArduPilot checkout and a fake PX4 build in DIR, for the
-# launchers to run without a simulator installed (tests/sitl_launchers.rs):
+# Make a fake ArduPilot checkout and a fake PX4 checkout with its SITL build
+# in DIR, for the launchers to run without a simulator installed
+# (tests/sitl_launchers.rs):
 #
 #   tests/sitl_standins/make_trees.sh DIR
 #
-#   DIR/ardupilot/build/sitl/bin/arducopter, arduplane   -> ardupilot_sitl.py
-#   DIR/ardupilot/Tools/autotest/sim_vehicle.py          -> sim_vehicle.py
-#   DIR/ardupilot/Tools/autotest/default_params/copter.parm, plane.parm
-#   DIR/px4/build/px4_sitl_default/bin/px4               -> px4.py
-#   DIR/px4/build/px4_sitl_default/etc/init.d/rcS
-#   DIR/px4/build/px4_sitl_default/etc/init.d-posix/airframes/10040_sihsim_quadx
-#
-# The stand-ins run `firewatch emulate` ($FIREWATCH) with python3 from PATH,
-# which needs pymavlink for sim_vehicle.py's --swarm offsets.
+# It creates DIR/ardupilot/... and DIR/px4/... with exactly the paths that
+# tests/sitl_standins/layout.txt lists, the real trees' layout: the binaries
+# and scripts linked to their stand-ins, the rest placeholder files (not
+# read). The stand-ins run `firewatch emulate` ($FIREWATCH) with python3 from
+# PATH, which needs pymavlink for sim_vehicle.py's --swarm offsets.
 set -euo pipefail
-[ $# -eq 1 ] || { sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+[ $# -eq 1 ] || { sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
 here="$(cd "$(dirname "$0")" && pwd)"
 dir=$1
-ap="$dir/ardupilot"
-mkdir -p "$ap/build/sitl/bin" "$ap/Tools/autotest/default_params"
-ln -sf "$here/ardupilot_sitl.py" "$ap/build/sitl/bin/arducopter"
-ln -sf "$here/ardupilot_sitl.py" "$ap/build/sitl/bin/arduplane"
-ln -sf "$here/sim_vehicle.py" "$ap/Tools/autotest/sim_vehicle.py"
-for p in copter plane; do
-  echo "# stand-in for Tools/autotest/default_params/$p.parm (not applied)" >"$ap/Tools/autotest/default_params/$p.parm"
-done
-px4="$dir/px4/build/px4_sitl_default"
-mkdir -p "$px4/bin" "$px4/etc/init.d" "$px4/etc/init.d-posix/airframes"
-ln -sf "$here/px4.py" "$px4/bin/px4"
-echo "# stand-in for the startup script (not run)" >"$px4/etc/init.d/rcS"
-echo "# stand-in for ROMFS/px4fmu_common/init.d-posix/airframes/10040_sihsim_quadx" \
-  >"$px4/etc/init.d-posix/airframes/10040_sihsim_quadx"
+while read -r tree path standin; do
+  case $tree in '' | '#'*) continue ;; esac
+  target="$dir/$tree/$path"
+  mkdir -p "$(dirname "$target")"
+  if [ "$standin" = file ]; then
+    echo "# stand-in for $path (not read)" >"$target"
+  else
+    ln -sf "$here/$standin" "$target"
+  fi
+done <"$here/layout.txt"
 echo "$dir: ardupilot/ and px4/ stand-ins"

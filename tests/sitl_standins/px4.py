@@ -5,9 +5,10 @@ linked as px4).
 It parses its command line as px4's main() does
 (platforms/posix/src/px4/common/main.cpp: options h, d, t:, s:, i:, w:, then
 an optional rootfs directory), links ./etc to the rootfs as it does, and
-checks what the startup script needs: the startup file (etc/init.d/rcS, or
--s) and PX4_SIM_MODEL naming an airframe in etc/init.d-posix/airframes
-(ROMFS/px4fmu_common/init.d-posix/rcS: "Unknown model" otherwise). Then it
+checks what the startup script needs: the startup file (-s, else
+etc/init.d-posix/rcS, main()'s default) and PX4_SIM_MODEL naming an
+airframe in etc/init.d-posix/airframes (ROMFS/px4fmu_common/init.d-posix/
+rcS: "Unknown model" otherwise). Then it
 runs `firewatch emulate --profile px4` for that one instance: system id
 I + 1 (rcS sets MAV_SYS_ID to instance + 1), the API link from UDP
 14580 + I to 14540 + I, the GCS link from 18570 + I to 14550, home from
@@ -36,7 +37,7 @@ USAGE = "px4 [-h|-d] [-s <startup_file>] [-t <test_data_directory>] [<rootfs_dir
 
 
 def parse(argv):
-    opts = {"d": False, "s": "etc/init.d/rcS", "i": "0", "t": None, "w": None}
+    opts = {"d": False, "s": "etc/init.d-posix/rcS", "i": "0", "t": None, "w": None}
     i = 0
     while i < len(argv) and argv[i].startswith("-") and argv[i] != "-":
         flag = argv[i][1:]

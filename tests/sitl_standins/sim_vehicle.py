@@ -5,8 +5,8 @@ It takes the options sim_vehicle.py takes for starting a group of vehicles
 without building or MAVProxy, and starts the checkout's own
 build/sitl/bin/arducopter or arduplane per instance with the arguments the
 real script gives them (Tools/autotest/sim_vehicle.py, start_vehicle): the
-binary, -S, --model, --speedup, --defaults (the vehicle's default_params
-file, as Tools/autotest/pysim/vehicleinfo.py lists it), then per instance
+binary, -S, --model, --speedup, --defaults (the frame's defaults file,
+as Tools/autotest/pysim/vehicleinfo.py lists it), then per instance
 -I I, --home (from --custom-location shifted by the --swarm offsets,
 pymavlink's mavextra.gps_offset as the real script), --sysid I + 1 with
 --auto-sysid; each instance in --use-dir (DIR/I when there are several).
@@ -35,7 +35,7 @@ PROG = "sim_vehicle.py"
 # vehicle: (binary, default frame: (model, default params file))
 VEHICLES = {
     "ArduCopter": ("arducopter", {"quad": ("+", "default_params/copter.parm")}),
-    "ArduPlane": ("arduplane", {"plane": ("plane", "default_params/plane.parm")}),
+    "ArduPlane": ("arduplane", {"plane": ("plane", "models/plane.parm")}),
 }
 ALIASES = {"Copter": "ArduCopter", "copter": "ArduCopter", "Plane": "ArduPlane", "plane": "ArduPlane"}
 
