@@ -30,6 +30,7 @@ mod emulator_boot;
 mod emulator_core;
 mod emulator_fence;
 mod emulator_fleet;
+mod emulator_params;
 mod emulator_plane;
 mod emulator_px4;
 mod fence_upload;

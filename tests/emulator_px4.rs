@@ -392,10 +392,9 @@ fn rtl_returns_lands_disarms_and_holds_again() {
     }
     // RTL_RETURN_ALT as PX4 SITL's rc.mc_defaults sets it: 30 m (the
     // firmware's 60 m otherwise), the height measured on PX4 SITL.
-    let ret = s
-        .v
-        .params
-        .get(firewatch::emulator::px4::parameters::RTL_RETURN_ALT) as f64;
+    let ret =
+        s.v.params
+            .get(firewatch::emulator::px4::parameters::RTL_RETURN_ALT) as f64;
     assert_eq!(ret, 30.0);
     assert!(
         top > ret - 1.0 && top < ret + 2.0,
