@@ -27,6 +27,7 @@ mod autopilot_adapter;
 mod cli;
 mod emulator_bad_input;
 mod emulator_boot;
+mod emulator_commands;
 mod emulator_core;
 mod emulator_fence;
 mod emulator_fleet;

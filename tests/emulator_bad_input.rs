@@ -1,8 +1,10 @@
 //! Bad input never stops a vehicle: over a real loopback socket, garbage, a
 //! truncated frame, a corrupt-CRC PARAM_SET, an unknown message id and an
-//! undecodable COMMAND_LONG are counted and dropped, and the vehicle still
-//! answers the PARAM_REQUEST_READ that follows, with the value the corrupt
-//! PARAM_SET did not change. `--stats` reports the counts at exit.
+//! undecodable COMMAND_LONG are counted and dropped (the COMMAND_LONG, a
+//! command id MAV_CMD lacks, answered COMMAND_ACK UNSUPPORTED as ArduPilot
+//! answers it), and the vehicle still answers the PARAM_REQUEST_READ that
+//! follows, with the value the corrupt PARAM_SET did not change. `--stats`
+//! reports the counts at exit.
 
 use crate::common;
 
@@ -192,10 +194,14 @@ fn bad_input_is_counted_and_dropped_and_the_vehicle_keeps_answering() {
     wait_for(&mut stream, &mut d, "HEARTBEAT", |m| {
         matches!(m, MavMessage::HEARTBEAT(_))
     });
+    // The vehicle's own frames are good, but for the COMMAND_ACK
+    // UNSUPPORTED of command 64999, which the mavlink crate cannot decode
+    // either.
+    let own = d.stats();
     assert_eq!(
-        d.stats().total_bad(),
-        0,
-        "the vehicle's own frames are good"
+        (own.total_bad(), own.undecodable),
+        (1, 1),
+        "the vehicle's own frames: {own:?}"
     );
     drop(stream);
 

@@ -19,6 +19,7 @@ use rand::{RngExt, SeedableRng};
 use super::faults::FaultKind;
 use super::Shell;
 use crate::emulator::Vehicle;
+use crate::link::deframe::UnknownCommand;
 use crate::link::{DeframeStats, Deframer};
 
 /// Counters of one vehicle's link.
@@ -71,7 +72,7 @@ pub async fn serve<V: Vehicle>(
         mut shutdown,
         mirror,
     } = shell;
-    let (in_tx, mut in_rx) = mpsc::channel::<(MavHeader, MavMessage)>(1024);
+    let (in_tx, mut in_rx) = mpsc::channel::<Inbound>(1024);
     let mut clients: Vec<mpsc::Sender<Arc<Vec<u8>>>> = Vec::new();
     let mut link = LinkFaults::new(vehicle.sysid(), faults);
     loop {
@@ -106,12 +107,25 @@ pub async fn serve<V: Vehicle>(
                 let lag = tokio::time::Instant::now().saturating_duration_since(wake).as_micros() as u64;
                 stats.max_lag_us.fetch_max(lag, Ordering::Relaxed);
             }
-            Some((h, m)) = in_rx.recv() => {
+            Some(inbound) = in_rx.recv() => {
                 let now = clock.now();
                 if link.drops(now) {
                     stats.lost.fetch_add(1, Ordering::Relaxed);
-                } else {
-                    vehicle.on_frame(0, &h, &m, now);
+                    continue;
+                }
+                match inbound {
+                    Inbound::Frame(h, m) => vehicle.on_frame(0, &h, &m, now),
+                    Inbound::UnknownCommand(u) => {
+                        if vehicle.unknown_command(0, &u, now).is_some() {
+                            if let Some(buf) = link.unsupported_ack(vehicle.sysid(), &u, &stats) {
+                                let buf = Arc::new(buf);
+                                clients.retain(|c| !matches!(
+                                    c.try_send(buf.clone()),
+                                    Err(mpsc::error::TrySendError::Closed(_))
+                                ));
+                            }
+                        }
+                    }
                 }
             }
             accepted = listener.accept() => {
@@ -123,10 +137,21 @@ pub async fn serve<V: Vehicle>(
     }
 }
 
+/// What a client's reader hands the vehicle.
+// A frame travels unboxed, as it always has: the rare unknown command is
+// the small variant.
+#[allow(clippy::large_enum_variant)]
+enum Inbound {
+    /// A decoded frame.
+    Frame(MavHeader, MavMessage),
+    /// A command the dialect does not know.
+    UnknownCommand(UnknownCommand),
+}
+
 fn spawn_client(
     stream: tokio::net::TcpStream,
     peer: SocketAddr,
-    to_vehicle: mpsc::Sender<(MavHeader, MavMessage)>,
+    to_vehicle: mpsc::Sender<Inbound>,
     stats: Arc<LinkStats>,
 ) -> mpsc::Sender<Arc<Vec<u8>>> {
     let _ = stream.set_nodelay(true);
@@ -164,7 +189,17 @@ fn spawn_client(
                 let now = deframer.stats();
                 stats.add_deframed(&now.since(&counted));
                 counted = now;
-                if to_vehicle.send((header, msg)).await.is_err() {
+                if to_vehicle.send(Inbound::Frame(header, msg)).await.is_err() {
+                    return;
+                }
+                while let Some(u) = deframer.take_unknown_command() {
+                    if to_vehicle.send(Inbound::UnknownCommand(u)).await.is_err() {
+                        return;
+                    }
+                }
+            }
+            while let Some(u) = deframer.take_unknown_command() {
+                if to_vehicle.send(Inbound::UnknownCommand(u)).await.is_err() {
                     return;
                 }
             }
@@ -252,6 +287,48 @@ impl LinkFaults {
             // A ground station that cannot keep up loses frames.
             let _ = m.try_send((header, msg.clone()));
         }
+        Some(buf)
+    }
+
+    /// COMMAND_ACK UNSUPPORTED for `cmd`, numbered and encoded as
+    /// [`encode`](Self::encode) does (not mirrored): the mavlink crate's
+    /// COMMAND_ACK holds only known commands, so it is encoded with one and
+    /// the command field (the payload's first two bytes) and the checksum
+    /// are then set to the unknown one's.
+    pub(super) fn unsupported_ack(
+        &mut self,
+        sysid: u8,
+        cmd: &UnknownCommand,
+        stats: &LinkStats,
+    ) -> Option<Vec<u8>> {
+        use mavlink::dialects::ardupilotmega as apm;
+        use mavlink::Message;
+        stats.produced.fetch_add(1, Ordering::Relaxed);
+        let ack = MavMessage::COMMAND_ACK(apm::COMMAND_ACK_DATA {
+            command: apm::MavCmd::MAV_CMD_NAV_WAYPOINT,
+            result: apm::MavResult::MAV_RESULT_UNSUPPORTED,
+            progress: 0,
+            result_param2: 0,
+            target_system: cmd.header.system_id as u8,
+            target_component: cmd.header.component_id,
+        });
+        let header = MavHeader {
+            system_id: sysid as _,
+            component_id: 1,
+            sequence: self.seq,
+        };
+        self.seq = self.seq.wrapping_add(1);
+        let mut buf = Vec::with_capacity(64);
+        mavlink::write_versioned_msg(&mut buf, MavlinkVersion::V2, header, &ack).ok()?;
+        // MAVLink 2: 10 header bytes, the payload, the checksum.
+        let len = *buf.get(1)? as usize;
+        if buf.len() < 12 + len || len < 2 {
+            return None;
+        }
+        buf[10..12].copy_from_slice(&cmd.command.to_le_bytes());
+        let crc =
+            crate::link::deframe::crc16(&buf[1..10 + len], MavMessage::extra_crc(ack.message_id()));
+        buf[10 + len..12 + len].copy_from_slice(&crc.to_le_bytes());
         Some(buf)
     }
 

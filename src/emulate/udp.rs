@@ -82,12 +82,14 @@ pub async fn serve<V: Vehicle>(
             r = api.recv_from(b0) => {
                 let (n, peer) = r?;
                 links[0].remote = peer;
-                deliver(&mut vehicle, 0, &bufs[0][..n], &clock, &mut faults, &stats);
+                let acks = deliver(&mut vehicle, 0, &bufs[0][..n], &clock, &mut faults, &stats);
+                send_acks(&links, acks, &stats);
             }
             r = async { match gcs { Some(g) => g.recv_from(b1).await, None => std::future::pending().await } } => {
                 let (n, peer) = r?;
                 links[1].remote = peer;
-                deliver(&mut vehicle, 1, &bufs[1][..n], &clock, &mut faults, &stats);
+                let acks = deliver(&mut vehicle, 1, &bufs[1][..n], &clock, &mut faults, &stats);
+                send_acks(&links, acks, &stats);
             }
             _ = shutdown.changed() => return Ok(()),
         }
@@ -105,8 +107,20 @@ fn send(link: &UdpLink, frame: &[u8], stats: &LinkStats) {
     }
 }
 
+/// Send the COMMAND_ACKs of unknown commands where the vehicle said.
+fn send_acks(links: &[UdpLink], acks: Vec<(Link, Vec<u8>)>, stats: &LinkStats) {
+    for (to, buf) in acks {
+        for (i, link) in links.iter().enumerate() {
+            if to == Link::All || to == Link::Only(i as u8) {
+                send(link, &buf, stats);
+            }
+        }
+    }
+}
+
 /// Hand every frame of one datagram to the vehicle; a frame cut off by the
-/// datagram's end counts as truncated.
+/// datagram's end counts as truncated. The COMMAND_ACKs UNSUPPORTED of the
+/// commands the dialect does not know, and where they go.
 fn deliver<V: Vehicle>(
     vehicle: &mut V,
     link: u8,
@@ -114,7 +128,7 @@ fn deliver<V: Vehicle>(
     clock: &SimClock,
     faults: &mut LinkFaults,
     stats: &LinkStats,
-) {
+) -> Vec<(Link, Vec<u8>)> {
     let mut deframer = Deframer::<MavMessage>::new();
     deframer.push(datagram);
     deframer.finish();
@@ -127,4 +141,16 @@ fn deliver<V: Vehicle>(
         }
     }
     stats.add_deframed(&deframer.stats());
+    let mut acks = Vec::new();
+    while let Some(u) = deframer.take_unknown_command() {
+        let now = clock.now();
+        if faults.drops(now) {
+            stats.lost.fetch_add(1, Ordering::Relaxed);
+        } else if let Some(to) = vehicle.unknown_command(link, &u, now) {
+            if let Some(buf) = faults.unsupported_ack(vehicle.sysid(), &u, stats) {
+                acks.push((to, buf));
+            }
+        }
+    }
+    acks
 }

@@ -58,6 +58,16 @@ macro_rules! ardupilot_vehicle {
             fn inject_fault(&mut self, fault: $crate::emulator::vehicle::VehicleFault) {
                 self.inject(fault);
             }
+            fn unknown_command(
+                &mut self,
+                _link: u8,
+                cmd: &$crate::link::deframe::UnknownCommand,
+                now: f64,
+            ) -> Option<$crate::emulator::vehicle::Link> {
+                let mine = cmd.target_system == self.sysid || cmd.target_system == 0;
+                (mine && !self.dead && !self.reboot.silent(now))
+                    .then_some($crate::emulator::vehicle::Link::All)
+            }
             fn set_parameter(
                 &mut self,
                 name: &str,

@@ -51,6 +51,18 @@ pub trait Vehicle: Send + 'static {
     fn next_wakeup(&self) -> f64;
     /// Inject a fault.
     fn inject_fault(&mut self, fault: VehicleFault);
+    /// A COMMAND_LONG or COMMAND_INT with a command id the MAVLink dialect
+    /// does not know arrived on `link` at `now`: where its COMMAND_ACK
+    /// UNSUPPORTED goes, or `None` when the vehicle does not answer it (not
+    /// its system id, down, rebooting). ArduPilot (`GCS_MAVLINK::
+    /// handle_command_long_packet`) and PX4 (commander) answer every
+    /// command they do not know with UNSUPPORTED.
+    fn unknown_command(
+        &mut self,
+        link: u8,
+        cmd: &crate::link::deframe::UnknownCommand,
+        now: f64,
+    ) -> Option<Link>;
     /// Set a parameter at boot or from a client; returns its index.
     fn set_parameter(&mut self, name: &str, value: f32, now: f64) -> Result<usize, ParamError>;
     /// A ground crew that swaps a landed, disarmed vehicle's used battery

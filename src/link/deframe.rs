@@ -177,7 +177,58 @@ pub struct Deframer<M> {
     signature: Option<Signature>,
     /// Where the last frame returned lies in `buf`, until the next push.
     last: Option<std::ops::Range<usize>>,
+    /// Commands with an id the dialect does not know, oldest first.
+    unknown_commands: std::collections::VecDeque<UnknownCommand>,
     _dialect: PhantomData<fn() -> M>,
+}
+
+/// A COMMAND_LONG or COMMAND_INT whose CRC held but whose command id the
+/// dialect does not know, so it does not decode (the autopilots answer it
+/// COMMAND_ACK UNSUPPORTED): who sent it, the id, its target.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct UnknownCommand {
+    /// The sender.
+    pub header: MavHeader,
+    /// COMMAND_LONG (76) or COMMAND_INT (75).
+    pub msg_id: u32,
+    /// The command id.
+    pub command: u16,
+    /// Target system.
+    pub target_system: u8,
+    /// Target component.
+    pub target_component: u8,
+}
+
+/// At most this many unknown commands wait for [`Deframer::take_unknown_command`].
+const UNKNOWN_COMMANDS_KEPT: usize = 64;
+
+/// The unknown command in an undecodable payload of message `id`: a
+/// COMMAND_INT (75) or COMMAND_LONG (76) that decodes once its command
+/// field (bytes 28-29 of both) holds a known command.
+fn unknown_command<M: Message>(
+    version: MavlinkVersion,
+    header: MavHeader,
+    id: u32,
+    payload: &[u8],
+) -> Option<UnknownCommand> {
+    let len = match id {
+        75 => 35,
+        76 => 33,
+        _ => return None,
+    };
+    let mut p = payload.to_vec();
+    p.resize(len, 0);
+    let command = u16::from_le_bytes([p[28], p[29]]);
+    // MAV_CMD_NAV_WAYPOINT (16), which every dialect knows.
+    p[28..30].copy_from_slice(&16u16.to_le_bytes());
+    M::parse(version, id, &p).ok()?;
+    Some(UnknownCommand {
+        header,
+        msg_id: id,
+        command,
+        target_system: p[30],
+        target_component: p[31],
+    })
 }
 
 impl<M> std::fmt::Debug for Deframer<M> {
@@ -240,6 +291,7 @@ impl<M: Message> Deframer<M> {
             stats: DeframeStats::default(),
             signature: None,
             last: None,
+            unknown_commands: std::collections::VecDeque::new(),
             _dialect: PhantomData,
         }
     }
@@ -277,6 +329,12 @@ impl<M: Message> Deframer<M> {
         for frame in self.by_ref() {
             f(frame);
         }
+    }
+
+    /// The oldest command seen so far with an id the dialect does not
+    /// know (counted as undecodable), to be answered UNSUPPORTED.
+    pub fn take_unknown_command(&mut self) -> Option<UnknownCommand> {
+        self.unknown_commands.pop_front()
     }
 
     /// Counters so far.
@@ -366,6 +424,12 @@ impl<M: Message> Deframer<M> {
                     }
                     Err(_) => {
                         self.stats.undecodable += 1;
+                        let payload = &f[header_len..header_len + payload_len];
+                        if let Some(u) = unknown_command::<M>(version, header, id, payload) {
+                            if self.unknown_commands.len() < UNKNOWN_COMMANDS_KEPT {
+                                self.unknown_commands.push_back(u);
+                            }
+                        }
                         Step::Again
                     }
                 }

@@ -516,6 +516,16 @@ impl Vehicle for Px4 {
     fn inject_fault(&mut self, fault: VehicleFault) {
         self.inject(fault);
     }
+    fn unknown_command(
+        &mut self,
+        link: u8,
+        cmd: &crate::link::deframe::UnknownCommand,
+        now: f64,
+    ) -> Option<Link> {
+        // Answered on the link it came in on, as every COMMAND_ACK.
+        let mine = cmd.target_system == self.sysid || cmd.target_system == 0;
+        (mine && !self.dead && !self.reboot.silent(now)).then_some(Link::Only(link.min(LINK_GCS)))
+    }
     fn set_parameter(&mut self, name: &str, value: f32, _now: f64) -> Result<usize, ParamError> {
         self.params.set(name, value)
     }
