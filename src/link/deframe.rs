@@ -818,6 +818,22 @@ mod tests {
         assert_eq!(s.total_bad(), 3);
         assert_eq!(s.frame_bytes, (2 * 21 + cmd.len()) as u64);
         assert_accounted(&s);
+        // The command is kept aside to be answered UNSUPPORTED; the other
+        // undecodable frames are not commands.
+        let mut d = Deframer::<MavMessage>::new();
+        d.push(&input);
+        assert_eq!(d.by_ref().count(), 2);
+        let u = d.take_unknown_command().expect("the unknown command");
+        assert_eq!(
+            (
+                u.msg_id,
+                u.command,
+                u.header.system_id,
+                u.header.component_id
+            ),
+            (76, 64_999, 255, 190)
+        );
+        assert_eq!(d.take_unknown_command(), None);
     }
 
     #[test]
