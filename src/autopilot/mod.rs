@@ -185,6 +185,11 @@ impl Adapter {
         self
     }
 
+    /// True while the autopilot is heard (connected and not silent).
+    pub fn is_up(&self) -> bool {
+        self.connection == Connection::Up
+    }
+
     /// The vehicle as its telemetry describes it.
     pub fn state(&self) -> &VehicleState {
         &self.state

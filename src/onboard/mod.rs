@@ -351,6 +351,10 @@ impl Companion {
     /// Intents through the clearance ([`crate::drone::clearance`]): the
     /// one cleared goes to the adapter.
     fn clear(&mut self, now: f64) {
+        // A vehicle not heard is nowhere the clearance could vouch for.
+        if !self.adapter.is_up() {
+            return;
+        }
         let Some((at, home)) = self.where_() else {
             return;
         };
