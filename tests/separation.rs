@@ -5,7 +5,9 @@
 //! separation, and their 3-D closest approach is still at least the
 //! separation because they fly in different bands (the transit band of
 //! the one whose track crosses the other's orbit two bands up); (b) the incident example
-//! keeps every pair apart. The Fig. 3 mission is checked from its tlogs in
+//! keeps every pair apart; (c) Katy Creek, a real incident whose adjacent
+//! pads launched two observers into each other, keeps every pair apart.
+//! The Fig. 3 mission is checked from its tlogs in
 //! tests/run_mission.rs.
 
 use std::path::{Path, PathBuf};
@@ -148,4 +150,27 @@ fn a_separation_that_leaves_the_leaders_one_band_exits_2_naming_it() {
         String::from_utf8_lossy(&o.stderr)
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Katy Creek (tests/missions/katy_creek.toml, a WFIGS perimeter with 13
+/// unburnt islands, 20 observers on pads 25 m apart at two staging areas):
+/// systems 11 and 12, on adjacent pads, bound for zones on opposite sides,
+/// came within 1.4 m of each other 76 s in, in every seed, while the
+/// separation was only measured. With the clearance (src/drone/clearance)
+/// the second climbs only once the first has left the air space its climb
+/// and transit need.
+#[test]
+fn two_observers_from_adjacent_pads_to_opposite_sides_keep_the_separation() {
+    let m = mission("tests/missions/katy_creek.toml");
+    let sep = m.fleet.separation_m;
+    for seed in 0..2 {
+        let o = simulate(&m, seed, &[], default_limit_s(&m)).unwrap();
+        let s = &o.report.separation;
+        println!("katy creek seed {seed}: {:?}, {:?}", o.record.outcome, s.closest);
+        assert!(o.record.violations.is_empty(), "{:?}", o.record.violations);
+        assert_eq!(o.record.outcome, "covered", "{:?}", o.record);
+        let c = s.closest.as_ref().expect("a closest approach");
+        assert!(c.distance_m >= sep, "closest approach {c:?} under {sep} m");
+        assert!(s.pairs_closer.is_empty(), "{:?}", s.pairs_closer);
+    }
 }
