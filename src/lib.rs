@@ -45,8 +45,10 @@
 //!   of a coalition nobody leads, the re-placement of the zones a moved
 //!   fire left, its altitude band (and the
 //!   return band below the orbits), the band of its transit, the launch
-//!   hold that keeps a climb out of other drones' way, and the fence it
-//!   gives its autopilot.
+//!   hold that keeps a climb out of other drones' way, the clearance that
+//!   flies no move until the air space it needs is clear of every other
+//!   drone's (separation by construction, docs/separation.md), and the
+//!   fence it gives its autopilot.
 //! - [`onboard`]: a drone's companion as a sans-IO machine: adapter, drone,
 //!   status timer and the swarm endpoint (sign, verify, deframe, decode),
 //!   frames in and out with `now` a parameter, so a simulation can step it
