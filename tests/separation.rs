@@ -166,7 +166,10 @@ fn two_observers_from_adjacent_pads_to_opposite_sides_keep_the_separation() {
     for seed in 0..2 {
         let o = simulate(&m, seed, &[], default_limit_s(&m)).unwrap();
         let s = &o.report.separation;
-        println!("katy creek seed {seed}: {:?}, {:?}", o.record.outcome, s.closest);
+        println!(
+            "katy creek seed {seed}: {:?}, {:?}",
+            o.record.outcome, s.closest
+        );
         assert!(o.record.violations.is_empty(), "{:?}", o.record.violations);
         assert_eq!(o.record.outcome, "covered", "{:?}", o.record);
         let c = s.closest.as_ref().expect("a closest approach");
