@@ -225,7 +225,8 @@ fn bad_input_is_counted_and_dropped_and_the_vehicle_keeps_answering() {
     assert!(status.success());
     let last: Vec<String> = std::iter::from_fn(|| lines.recv_timeout(LIMIT).ok()).collect();
     let exit = emu.0.wait().unwrap();
-    assert!(exit.success(), "the emulator exited with {exit}: {last:?}");
+    // Stopped before its --duration: interrupted (README.md, exit codes).
+    assert_eq!(exit.code(), Some(130), "the emulator exited with {exit}: {last:?}");
     let fin = last
         .iter()
         .find(|l| l.starts_with("final stats:"))

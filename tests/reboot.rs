@@ -166,7 +166,9 @@ fn a_follower_rebooted_in_flight_resumes_armed_and_keeps_its_place() {
     // WATCHDOG_SILENT_S, shorter than the companion's LOST_AFTER_S, then
     // armed in GUIDED again, its setpoints followed again: nobody replaces
     // it.
-    const { assert!(WATCHDOG_SILENT_S < LOST_AFTER_S && COLD_BOOT_SILENT_S < LOST_AFTER_S) };
+    // The silence the companion sees is the reset's and up to one
+    // heartbeat period (1 s) before it, and the link's latency.
+    const { assert!(WATCHDOG_SILENT_S + 1.0 + 0.1 < LOST_AFTER_S && COLD_BOOT_SILENT_S < LOST_AFTER_S) };
     let clean = holders(&fig3(&[]));
     let r = fig3(&["400:9:reboot"]);
     assert_eq!(r["goal_met"], true);

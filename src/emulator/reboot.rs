@@ -30,11 +30,13 @@
 /// ArduPlane's CALIBRATING, after one that did not) and asks again.
 pub const COLD_BOOT_SILENT_S: f64 = 2.0;
 
-/// Silence of a watchdog reset in flight, simulated seconds: the 1 s
-/// watchdog timeout and about 1 s from the reset to the first HEARTBEAT
-/// (a watchdog reset skips the bootloader's wait; an assumption, not
-/// measured).
-pub const WATCHDOG_SILENT_S: f64 = 2.0;
+/// Silence of a watchdog reset in flight, simulated seconds: from the
+/// reset to the first HEARTBEAT (a watchdog reset skips the bootloader's
+/// wait; an assumption, not measured). With the heartbeat's 1 s period
+/// before it, the companion hears nothing for up to 2.5 s: less than its
+/// `autopilot::LOST_AFTER_S`, whatever the phase of the heartbeat (at 2 s
+/// a reset just before a heartbeat was due made 3 s and more of silence).
+pub const WATCHDOG_SILENT_S: f64 = 1.5;
 
 /// A reboot asked for, and the silence of one under way.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
