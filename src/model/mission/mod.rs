@@ -27,6 +27,7 @@ pub use fleet::{
 pub use network::NetworkSection;
 pub use roster::{Emulated, Home, RosterDrone, RosterRole};
 
+pub use source::Perimeters;
 use source::{field_at, line_col, locate};
 
 /// Properties an identity vector can carry (fixed-size swarm message field).
@@ -461,8 +462,19 @@ impl Mission {
         Mission::parse(&text, path)
     }
 
-    /// Parse and validate mission text; `path` only names the source in errors.
+    /// Parse and validate mission text; `path` only names the source in
+    /// errors and anchors the perimeter file `[fire] perimeter` names.
     pub fn parse(text: &str, path: &Path) -> Result<Mission, MissionError> {
+        Mission::parse_with(text, path, Perimeters::Files)
+    }
+
+    /// Parse and validate mission text whose `[fire] perimeter` is read from
+    /// `perimeters` (its file, or text given in memory).
+    pub fn parse_with(
+        text: &str,
+        path: &Path,
+        perimeters: Perimeters<'_>,
+    ) -> Result<Mission, MissionError> {
         let mut mission: Mission = toml::from_str(text).map_err(|e| {
             let (line, column) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
             MissionError::Parse {
@@ -485,14 +497,14 @@ impl Mission {
         };
         mission.area = match &mission.fire.perimeter {
             Some(file) => {
-                let file = path.parent().unwrap_or(Path::new("")).join(file);
-                let perimeter = crate::model::perimeter::load(&file).map_err(|source| {
-                    MissionError::Perimeter {
-                        path: path.to_owned(),
-                        line: locate(text, "fire.perimeter").0,
-                        source: Box::new(source),
-                    }
-                })?;
+                let perimeter =
+                    perimeters
+                        .read(path, file)
+                        .map_err(|source| MissionError::Perimeter {
+                            path: path.to_owned(),
+                            line: locate(text, "fire.perimeter").0,
+                            source: Box::new(source),
+                        })?;
                 Field::of_perimeter(&mission.field, perimeter, mission.coalitions.radius_m)
             }
             None => Field::given(&mission.field).map_err(invalid)?,

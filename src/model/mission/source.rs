@@ -1,5 +1,40 @@
-//! Where a field stands in the mission text: line and column of a byte
-//! offset, of a dotted field, and the field at a line.
+//! Where a mission's parts come from and where a field stands in its text:
+//! the fire perimeter it names, read from its file or given in memory
+//! ([`Perimeters`]); line and column of a byte offset, of a dotted field,
+//! and the field at a line.
+
+use std::path::Path;
+
+use geo::MultiPolygon;
+
+use crate::model::perimeter::{self, PerimeterError};
+
+/// Where `[fire] perimeter` is read from.
+#[derive(Debug, Clone, Copy)]
+pub enum Perimeters<'a> {
+    /// The file it names, relative to the mission file.
+    Files,
+    /// This GeoJSON text, whatever file it names (a generated incident's
+    /// perimeter, never written to disk); the named file, relative to
+    /// the mission file, still names it in errors.
+    Given(&'a str),
+}
+
+impl Perimeters<'_> {
+    /// The perimeter `file` names in the mission at `mission` (`file`
+    /// relative to the mission's directory).
+    pub(super) fn read(
+        &self,
+        mission: &Path,
+        file: &Path,
+    ) -> Result<MultiPolygon<f64>, PerimeterError> {
+        let path = mission.parent().unwrap_or(Path::new("")).join(file);
+        match self {
+            Perimeters::Files => perimeter::load(&path),
+            Perimeters::Given(text) => perimeter::parse(text, &path),
+        }
+    }
+}
 
 /// 1-based line and column of a byte offset.
 pub(super) fn line_col(text: &str, offset: usize) -> (usize, usize) {
