@@ -1,6 +1,8 @@
 //! `firewatch simulate`: one deterministic simulated mission per seed, on
-//! worker threads; `campaign.json`, a summary, and for every failing seed
-//! the command that replays it alone; with `--report`, a single seed's
+//! worker threads (a mission file's, or with `--incidents` a generated
+//! incident per seed; `--write-incident` writes one out); `campaign.json`,
+//! a summary, and for every failing seed the command that replays it
+//! alone; with `--report`, a single seed's
 //! report (`report.json`, the summary, the coverage timeline) as
 //! `firewatch run` writes it.
 
@@ -14,13 +16,30 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use super::CliError;
 use crate::model::Mission;
-use crate::sim::campaign::{self, FaultPlan};
+use crate::sim::campaign::{self, FaultPlan, Flights};
+use crate::sim::incident::{Defects, Incident};
 
 /// Arguments of `firewatch simulate`.
 #[derive(Debug, clap::Args)]
 pub struct SimulateArgs {
-    /// The mission file.
-    mission: PathBuf,
+    /// The mission file (not with `--incidents` or `--write-incident`).
+    #[arg(required_unless_present_any = ["incidents", "write_incident"])]
+    mission: Option<PathBuf>,
+    /// Fly a generated incident per seed instead of a mission file: its
+    /// fire, its perimeter's defects and its fleet drawn from the seed
+    /// (docs/simulation.md, "Generated incidents").
+    #[arg(long, conflicts_with = "mission")]
+    incidents: bool,
+    /// Write the generated incident of SEED as DIR/incident-SEED.toml and
+    /// its perimeter DIR/incident-SEED.geojson, and fly nothing.
+    #[arg(long, num_args = 2, value_names = ["SEED", "DIR"], conflicts_with_all = ["mission", "incidents"])]
+    write_incident: Option<Vec<String>>,
+    /// The defects a generated incident's perimeter may have: `all`
+    /// (default), `none`, or a comma-separated list of holes, islands,
+    /// spot-fires, duplicate, earlier-report, slivers, self-touching, 3d
+    /// (`all,-self-touching` leaves one out).
+    #[arg(long, default_value = "all")]
+    defects: String,
     /// Run seeds `A..B` (B excluded) or one seed `S`.
     #[arg(long, default_value = "0..1")]
     seeds: String,
@@ -63,8 +82,40 @@ fn seeds(s: &str) -> Result<Range<u64>, CliError> {
     Ok(r)
 }
 
+/// `--write-incident SEED DIR`.
+fn write_incident(w: &[String], defects: &Defects) -> Result<(), CliError> {
+    let [seed, dir] = w else {
+        return Err(CliError::Usage("--write-incident SEED DIR".into()));
+    };
+    let seed: u64 = seed.trim().parse().map_err(|_| {
+        CliError::Usage(format!(
+            "--write-incident {seed}: the seed is a whole number"
+        ))
+    })?;
+    let incident = Incident::generate(seed, defects);
+    let path = incident
+        .write(std::path::Path::new(dir))
+        .context("cannot write the incident")?;
+    println!(
+        "wrote {} and {}",
+        path.display(),
+        std::path::Path::new(dir)
+            .join(incident.perimeter_name())
+            .display()
+    );
+    Ok(())
+}
+
 pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
-    let mission = Mission::load(&a.mission)?;
+    let defects =
+        Defects::parse(&a.defects).map_err(|e| CliError::Usage(format!("--defects {e}")))?;
+    if let Some(w) = &a.write_incident {
+        return write_incident(w, &defects);
+    }
+    let mission = match &a.mission {
+        Some(path) => Some(Mission::load(path)?),
+        None => None,
+    };
     let seeds = seeds(&a.seeds)?;
     if a.report && seeds.end - seeds.start != 1 {
         return Err(CliError::Usage(format!(
@@ -77,14 +128,24 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
         None => FaultPlan::None,
         Some(s) => FaultPlan::parse(s).map_err(|e| CliError::Usage(format!("--faults {e}")))?,
     };
-    let limit_s = a
-        .time_limit
-        .unwrap_or_else(|| crate::sim::default_limit_s(&mission));
+    let limit_s = match (&mission, a.time_limit) {
+        (_, Some(t)) => t,
+        (Some(m), None) => crate::sim::default_limit_s(m),
+        // Each incident's own mission time.
+        (None, None) => 1.0,
+    };
     if !(limit_s > 0.0 && limit_s.is_finite()) {
         return Err(CliError::Usage(format!(
             "--time-limit must be > 0, got {limit_s}"
         )));
     }
+    let flights = match &mission {
+        Some(mission) => Flights::Mission { mission, limit_s },
+        None => Flights::Incidents {
+            defects: &defects,
+            limit_s: a.time_limit,
+        },
+    };
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
     let total = seeds.end - seeds.start;
@@ -129,16 +190,8 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
         }
     };
     let wall = std::time::Instant::now();
-    let c = campaign::run(
-        &mission,
-        seeds.clone(),
-        &plan,
-        &text,
-        a.threads,
-        limit_s,
-        &done,
-    )
-    .map_err(|e| CliError::Usage(e.to_string()))?;
+    let c = campaign::run_flights(flights, seeds.clone(), &plan, &text, a.threads, &done)
+        .map_err(|e| CliError::Usage(e.to_string()))?;
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
@@ -179,22 +232,61 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
             v.seed, v.violation.invariant, v.violation.t_s, v.violation.message
         );
     }
+    if mission.is_none() {
+        let by: Vec<String> = c
+            .by_invariant()
+            .iter()
+            .map(|(k, n)| format!("{k} {n}"))
+            .collect();
+        println!("violations by invariant: {}", by.join(", "));
+    }
+    let faults = match &a.faults {
+        Some(f) => format!(" --faults '{f}'"),
+        None => String::new(),
+    };
+    let limit = a
+        .time_limit
+        .map_or(String::new(), |t| format!(" --time-limit {t}"));
     for s in &failing {
-        let faults = match &a.faults {
-            Some(f) => format!(" --faults '{f}'"),
-            None => String::new(),
-        };
-        println!(
-            "replay: firewatch simulate {} --seeds {s}..{}{faults}",
-            a.mission.display(),
-            s + 1
-        );
+        match &a.mission {
+            Some(path) => println!(
+                "replay: firewatch simulate {} --seeds {s}..{}{faults}",
+                path.display(),
+                s + 1
+            ),
+            None => {
+                let d = match defects.spec().as_str() {
+                    "all" => String::new(),
+                    spec => format!(" --defects {spec}"),
+                };
+                let dir = a.out.join("incidents");
+                println!(
+                    "replay: firewatch simulate --incidents --seeds {s}..{}{d}{faults}{limit}",
+                    s + 1
+                );
+                println!(
+                    "incident: firewatch simulate --write-incident {s} {}{d} && firewatch simulate {}{faults}{limit}",
+                    dir.display(),
+                    dir.join(format!("incident-{s}.toml")).display()
+                );
+            }
+        }
     }
     println!("wrote {}", path.display());
     if a.report {
         // Its whole report, as `firewatch run` writes it (the mission is
         // deterministic: the same run again).
-        let seed = seeds.start;
+        let (mission, seed, limit_s) = match mission {
+            Some(m) => (m, seeds.start, limit_s),
+            // The incident of the seed, flown as the campaign flew it.
+            None => {
+                let m = Incident::generate(seeds.start, &defects).mission()?;
+                let t = a
+                    .time_limit
+                    .unwrap_or_else(|| crate::sim::default_limit_s(&m));
+                (m, 0, t)
+            }
+        };
         let o = crate::sim::simulate(&mission, seed, &plan.faults(&mission, seed), limit_s)
             .map_err(|e| CliError::Usage(e.to_string()))?;
         print!("{}", o.report.summary());

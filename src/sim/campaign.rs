@@ -1,7 +1,9 @@
 //! A campaign: one simulated mission per seed on worker threads, each under
 //! `catch_unwind` (a panic is a violation of that seed, not the end of the
 //! campaign), collected in seed order so that the result does not depend
-//! on the number of threads.
+//! on the number of threads. The missions are a mission file's, or a
+//! generated incident per seed (`--incidents`, [`super::incident`]), each
+//! generated, loaded and flown in memory.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
@@ -9,6 +11,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::faults::{self, SimFault};
+use super::incident::{Defects, Incident};
 use super::invariants::Violation;
 use super::{simulate, SeedRecord, SimulateError};
 use crate::model::Mission;
@@ -79,8 +82,12 @@ pub struct SeedViolation {
 /// What `campaign.json` holds.
 #[derive(Debug, Clone, Serialize)]
 pub struct Campaign {
-    /// The mission's name.
+    /// The mission's name (`generated incidents` for `--incidents`).
     pub mission: String,
+    /// The defects the generated incidents' perimeters may have
+    /// (`--incidents`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub defects: Option<String>,
     /// First seed.
     pub first_seed: u64,
     /// One past the last seed.
@@ -93,6 +100,49 @@ pub struct Campaign {
     pub missions: Vec<SeedRecord>,
     /// Every violation, by seed.
     pub violations: Vec<SeedViolation>,
+}
+
+/// The panic's message.
+fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
+    p.downcast_ref::<String>()
+        .cloned()
+        .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+        .unwrap_or_else(|| "a panic".into())
+}
+
+/// The record of a seed that did not fly: `outcome`, and `invariant`
+/// failed with `message`.
+fn not_flown(
+    seed: u64,
+    outcome: &str,
+    places: usize,
+    faults: Vec<SimFault>,
+    invariant: &'static str,
+    message: String,
+    wall: std::time::Instant,
+) -> SeedRecord {
+    SeedRecord {
+        seed,
+        outcome: outcome.into(),
+        end_s: 0.0,
+        full_coverage_s: None,
+        formation_s: None,
+        frames_per_follower: 0.0,
+        covered: 0,
+        places,
+        flown_assignment_m: 0.0,
+        centralized_m: 0.0,
+        gap_pct: 0.0,
+        faults,
+        violations: vec![Violation {
+            invariant,
+            message,
+            t_s: 0.0,
+        }],
+        closest: None,
+        wall_s: wall.elapsed().as_secs_f64(),
+        incident: None,
+    }
 }
 
 /// One seed, a panic caught and reported as its violation.
@@ -108,35 +158,96 @@ pub fn run_seed(
         simulate(mission, seed, &faults, limit_s)
     })) {
         Ok(r) => r.map(|o| o.record),
-        Err(p) => {
-            let msg = p
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_else(|| "a panic".into());
-            Ok(SeedRecord {
-                seed,
-                outcome: "panic".into(),
-                end_s: 0.0,
-                full_coverage_s: None,
-                formation_s: None,
-                frames_per_follower: 0.0,
-                covered: 0,
-                places: mission.coalitions.count * mission.coalitions.sectors,
-                flown_assignment_m: 0.0,
-                centralized_m: 0.0,
-                gap_pct: 0.0,
-                faults,
-                violations: vec![Violation {
-                    invariant: "no-panic",
-                    message: format!("panicked: {msg}"),
-                    t_s: 0.0,
-                }],
-                closest: None,
-                wall_s: wall.elapsed().as_secs_f64(),
-            })
-        }
+        Err(p) => Ok(not_flown(
+            seed,
+            "panic",
+            mission.coalitions.count * mission.coalitions.sectors,
+            faults,
+            "no-panic",
+            format!("panicked: {}", panic_message(p)),
+            wall,
+        )),
     }
+}
+
+/// The generated incident of `seed` ([`incident`]), flown with run seed 0
+/// (as `firewatch simulate DIR/incident-SEED.toml` flies the file
+/// `--write-incident` writes: the same mission, step for step) until
+/// `limit_s` or its `mission.mission_time_s`. An incident the mission
+/// loader refuses is that seed's `incident-loads` violation; a generator
+/// panic its `no-panic`.
+pub fn run_incident(
+    seed: u64,
+    defects: &Defects,
+    plan: &FaultPlan,
+    limit_s: Option<f64>,
+) -> SeedRecord {
+    let wall = std::time::Instant::now();
+    let incident = match catch_unwind(|| Incident::generate(seed, defects)) {
+        Ok(i) => i,
+        Err(p) => {
+            return not_flown(
+                seed,
+                "panic",
+                0,
+                Vec::new(),
+                "no-panic",
+                format!("the incident generator panicked: {}", panic_message(p)),
+                wall,
+            )
+        }
+    };
+    let figures = incident.figures.clone();
+    let places = figures.coalitions * figures.sectors;
+    let mut record = match incident.mission() {
+        Err(e) => not_flown(
+            seed,
+            "not loaded",
+            places,
+            Vec::new(),
+            "incident-loads",
+            e.to_string(),
+            wall,
+        ),
+        Ok(mission) => {
+            let limit = limit_s.unwrap_or_else(|| super::default_limit_s(&mission));
+            match run_seed(&mission, 0, plan, limit) {
+                Ok(r) => r,
+                Err(e) => not_flown(
+                    seed,
+                    "not flown",
+                    places,
+                    plan.faults(&mission, 0),
+                    "incident-flies",
+                    e.to_string(),
+                    wall,
+                ),
+            }
+        }
+    };
+    record.seed = seed;
+    record.incident = Some(figures);
+    record.wall_s = wall.elapsed().as_secs_f64();
+    record
+}
+
+/// What a campaign flies.
+#[derive(Debug, Clone, Copy)]
+pub enum Flights<'a> {
+    /// A mission file's mission, seed by seed, until `limit_s`.
+    Mission {
+        /// The mission.
+        mission: &'a Mission,
+        /// Simulated seconds.
+        limit_s: f64,
+    },
+    /// The generated incident of each seed ([`run_incident`]).
+    Incidents {
+        /// Which defects their perimeters may have.
+        defects: &'a Defects,
+        /// Simulated seconds (default each incident's mission time).
+        limit_s: Option<f64>,
+    },
 }
 
 /// Seeds `seeds` of `mission` on `threads` worker threads (0: all cores);
@@ -150,6 +261,26 @@ pub fn run(
     limit_s: f64,
     done: &(dyn Fn(&SeedRecord) + Sync),
 ) -> Result<Campaign, CampaignError> {
+    run_flights(
+        Flights::Mission { mission, limit_s },
+        seeds,
+        plan,
+        plan_text,
+        threads,
+        done,
+    )
+}
+
+/// Seeds `seeds` of `flights` on `threads` worker threads (0: all
+/// cores); `done` is called after each mission with its record.
+pub fn run_flights(
+    flights: Flights<'_>,
+    seeds: std::ops::Range<u64>,
+    plan: &FaultPlan,
+    plan_text: &str,
+    threads: usize,
+    done: &(dyn Fn(&SeedRecord) + Sync),
+) -> Result<Campaign, CampaignError> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -159,7 +290,12 @@ pub fn run(
             .clone()
             .into_par_iter()
             .map(|s| {
-                let r = run_seed(mission, s, plan, limit_s);
+                let r = match flights {
+                    Flights::Mission { mission, limit_s } => run_seed(mission, s, plan, limit_s),
+                    Flights::Incidents { defects, limit_s } => {
+                        Ok(run_incident(s, defects, plan, limit_s))
+                    }
+                };
                 if let Ok(r) = &r {
                     done(r);
                 }
@@ -177,8 +313,13 @@ pub fn run(
             })
         })
         .collect();
+    let (name, defects) = match flights {
+        Flights::Mission { mission, .. } => (mission.mission.name.clone(), None),
+        Flights::Incidents { defects, .. } => ("generated incidents".into(), Some(defects.spec())),
+    };
     Ok(Campaign {
-        mission: mission.mission.name.clone(),
+        mission: name,
+        defects,
         first_seed: seeds.start,
         end_seed: seeds.end,
         faults: plan_text.to_owned(),
@@ -186,6 +327,17 @@ pub fn run(
         missions,
         violations,
     })
+}
+
+impl Campaign {
+    /// Violations per invariant, by name.
+    pub fn by_invariant(&self) -> std::collections::BTreeMap<&'static str, usize> {
+        let mut m = std::collections::BTreeMap::new();
+        for v in &self.violations {
+            *m.entry(v.violation.invariant).or_insert(0) += 1;
+        }
+        m
+    }
 }
 
 /// Why a campaign could not run.

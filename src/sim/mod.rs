@@ -11,6 +11,7 @@
 
 pub mod campaign;
 pub mod faults;
+pub mod incident;
 pub mod invariants;
 pub mod world;
 
@@ -77,6 +78,9 @@ pub struct SeedRecord {
     /// Wall time of the mission, seconds (the only field that is not
     /// determined by the seed).
     pub wall_s: f64,
+    /// A generated incident's key figures ([`incident`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub incident: Option<incident::Figures>,
 }
 
 /// Why a mission could not be simulated.
@@ -291,6 +295,7 @@ pub fn simulate(
         violations: w.checks.violations.clone(),
         closest: report.separation.closest,
         wall_s: wall.elapsed().as_secs_f64(),
+        incident: None,
     };
     Ok(MissionOutcome { report, record })
 }
