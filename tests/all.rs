@@ -36,6 +36,7 @@ mod fence_upload;
 mod fuzz_swarm;
 mod fuzz_vehicle;
 mod gcs_listener;
+mod incidents;
 mod interop_mavproxy;
 mod interop_mavsdk;
 mod interop_pymavlink;
