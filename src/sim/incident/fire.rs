@@ -7,7 +7,7 @@
 //! by up to 15 degrees and 0.7 m/s a step; the fuel is a sum of a few
 //! plane waves of 300 m to 3 km (a ridge, a drainage, a change of fuel
 //! type), and before each step every vertex of the front is pushed
-//! outward by up to 40 % of the step's head-fire advance where the fuel
+//! outward by up to 10 % of the step's head-fire advance where the fuel
 //! is heaviest: the fire fingers out along it, as real perimeters do.
 //! The model's step keeps the front a valid polygon and never unburns
 //! anything. The front's resolution is set at each step so that it ends
@@ -22,12 +22,12 @@ use crate::model::growth::{self, Resolution, Spread};
 use crate::model::FireZone;
 
 /// Steps the growth may take before it stops short of the area drawn.
-const MAX_STEPS: usize = 600;
+const MAX_STEPS: usize = 1500;
 
 /// Vertices of the front while it grows (the model's step costs its
 /// vertices and their crossings); the final front is refined to the count
 /// drawn ([`refine`]).
-const GROWTH_VERTICES: f64 = 400.0;
+const GROWTH_VERTICES: f64 = 300.0;
 
 /// The fire as grown.
 #[derive(Debug, Clone)]
@@ -117,17 +117,19 @@ pub fn grow<R: Rng + ?Sized>(rng: &mut R, target_m2: f64, vertices: usize) -> Gr
             .iter()
             .map(|p| Euclidean.length(p.exterior()))
             .sum();
-        let segment = (length / GROWTH_VERTICES).clamp(2.0, 400.0);
+        let segment = (length / GROWTH_VERTICES).clamp(4.0, 400.0);
         let res = Resolution {
             max_segment_m: segment,
             min_segment_m: segment / 4.0,
         };
-        // A step of a twelfth of the fire's radius, at most two segments:
-        // the front's concave parts cross themselves little.
+        // A step of a twelfth of the fire's radius, at most one segment:
+        // a front advanced by many segments at once crosses itself in its
+        // concave parts so often that the union after the step can take
+        // minutes (i_overlay's segment splitting).
         let r_eq = (area / std::f64::consts::PI).sqrt();
-        let advance = (0.08 * r_eq).min(2.0 * segment).max(10.0);
+        let advance = (0.08 * r_eq).min(segment).max(2.0);
         let dt = advance / head_ros_mps;
-        let pushed = push_out(&zone, &fuel, 0.4 * advance);
+        let pushed = push_out(&zone, &fuel, 0.1 * advance);
         let spread = Spread {
             head_ros_mps,
             wind_mps: wind,
