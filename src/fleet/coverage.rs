@@ -88,6 +88,20 @@ pub struct PlaceCoverage {
     pub time_weighted: f64,
 }
 
+/// One place's holds over the whole run (before the first full coverage
+/// too): when a follower first orbited it and every interval it was held.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlaceHeld {
+    /// The coalition.
+    pub coalition: usize,
+    /// Its sector.
+    pub sector: usize,
+    /// Simulated seconds a follower first orbited it; none: never held.
+    pub first_s: Option<f64>,
+    /// The intervals it was held, `[from, to)` simulated seconds, in order.
+    pub intervals: Vec<(f64, f64)>,
+}
+
 /// What report.json says under `coverage`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CoverageReport {
@@ -106,6 +120,8 @@ pub struct CoverageReport {
     pub places: Vec<PlaceCoverage>,
     /// Every gap, in the order they began.
     pub gaps: Vec<Gap>,
+    /// Every place's holds from the start, full coverage reached or not.
+    pub held: Vec<PlaceHeld>,
 }
 
 impl Timeline {
@@ -164,6 +180,23 @@ impl Timeline {
             longest_gap_s: 0.0,
             places: Vec::new(),
             gaps: Vec::new(),
+            held: self
+                .places
+                .iter()
+                .zip(&self.lines)
+                .map(|(&(coalition, sector), line)| {
+                    let mut intervals = line.held.clone();
+                    if let Some(s) = line.held_since {
+                        intervals.push((s, end));
+                    }
+                    PlaceHeld {
+                        coalition,
+                        sector,
+                        first_s: intervals.first().map(|i| i.0),
+                        intervals,
+                    }
+                })
+                .collect(),
         };
         let Some(from) = self.full_at else {
             return out;

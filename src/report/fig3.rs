@@ -174,7 +174,7 @@ fn render<DB: DrawingBackend>(
             for sp in &c.sectors {
                 chart.draw_series(std::iter::once(Circle::new(km(sp.pos), 3, BLUE.filled())))?;
                 chart.draw_series(std::iter::once(Text::new(
-                    format!("S{}{}", c.id + 1, sp.sector + 1),
+                    place_name(c.id, sp.sector),
                     km(sp.pos + Vec2::new(40.0, -120.0)),
                     ("sans-serif", 11),
                 )))?;
@@ -233,6 +233,18 @@ fn render<DB: DrawingBackend>(
         }
     }
     Ok(())
+}
+
+/// The name the pictures give a place (coalition and sector indices from
+/// 0): `S` then the coalition's and the sector's numbers from 1, `S11` for
+/// the first sector of the first coalition; `S2.10` with a dot once either
+/// number has two digits, so that no two places share a name.
+pub fn place_name(coalition: usize, sector: usize) -> String {
+    if coalition < 9 && sector < 9 {
+        format!("S{}{}", coalition + 1, sector + 1)
+    } else {
+        format!("S{}.{}", coalition + 1, sector + 1)
+    }
 }
 
 /// A five-pointed star around the origin, in pixels.
