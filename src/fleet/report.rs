@@ -642,6 +642,7 @@ pub fn count(n: usize, noun: &str) -> String {
     match n {
         1 => format!("1 {noun}"),
         _ if noun.ends_with('s') => format!("{n} {noun}es"),
+        _ if noun.ends_with("py") => format!("{n} {}ies", &noun[..noun.len() - 1]),
         _ => format!("{n} {noun}s"),
     }
 }
@@ -667,21 +668,81 @@ pub fn leader_flown_radius(autopilot: Autopilot, radius_m: f64, alt_amsl_m: f64)
 }
 
 impl RunReport {
+    /// What formed: when every place first had a member, and which
+    /// coalitions had a member on every sector at the end (coalitions named
+    /// as mission.png names their leaders, `L1` ...).
+    fn formation_line(&self) -> String {
+        let sectors = |k: usize| {
+            let n = self
+                .coverage
+                .held
+                .iter()
+                .filter(|p| p.coalition == k)
+                .count();
+            if n > 0 {
+                n
+            } else {
+                self.places / self.members.len().max(1)
+            }
+        };
+        let name = |k: usize| format!("L{}", k + 1);
+        let (formed, short): (Vec<usize>, Vec<usize>) =
+            (0..self.members.len()).partition(|&k| self.members[k] >= sectors(k));
+        let when = match self.formation_s {
+            Some(t) => format!("every place had a member at {t:.1} s (simulated)"),
+            None => "never every place with a member at once".to_owned(),
+        };
+        let end = if short.is_empty() {
+            "every coalition formed and still had a member on each sector at the end".to_owned()
+        } else {
+            let listed: Vec<String> = short
+                .iter()
+                .map(|&k| {
+                    format!(
+                        "{} ({} of {})",
+                        name(k),
+                        self.members[k],
+                        count(sectors(k), "member")
+                    )
+                })
+                .collect();
+            let ok: Vec<String> = formed.iter().map(|&k| name(k)).collect();
+            format!(
+                "at the end {} short of members: {}; formed: {}",
+                if short.len() == 1 {
+                    "this coalition was"
+                } else {
+                    "these coalitions were"
+                },
+                listed.join(", "),
+                if ok.is_empty() {
+                    "none".to_owned()
+                } else {
+                    ok.join(", ")
+                }
+            )
+        };
+        format!("formation: {when}; {end}\n")
+    }
+
     /// The human summary.
     pub fn summary(&self) -> String {
         let mut s = String::new();
         let full = self.full_coverage_s.map_or("not reached".to_owned(), |t| {
             format!("{t:.1} s (simulated)")
         });
+        let pace = if self.speedup.is_finite() {
+            format!("at {}x", self.speedup)
+        } else {
+            "unpaced (simulated as fast as it computes)".to_owned()
+        };
         s += &format!(
-            "mission {}: full coverage {full}, {:.1} s of wall time at {}x\n",
-            self.mission, self.wall_s, self.speedup
+            "mission {}: full coverage {full}, {:.1} s of wall time {pace}\n",
+            self.mission, self.wall_s
         );
-        if let Some(t) = self.formation_s {
-            s += &format!("formation: every place had a member at {t:.1} s (simulated)\n");
-        }
+        s += &self.formation_line();
         s += &format!(
-            "coverage: {} of {} places; members per coalition {:?}\n",
+            "coverage: {} of {} places held at the end; members per coalition {:?}\n",
             self.flown.len(),
             self.places,
             self.members
@@ -693,7 +754,10 @@ impl RunReport {
                 .iter()
                 .max_by(|a, b| a.secs().total_cmp(&b.secs()))
                 .map_or(String::new(), |g| {
-                    format!(" (coalition {} sector {})", g.coalition, g.sector)
+                    format!(
+                        " ({})",
+                        crate::report::fig3::place_name(g.coalition, g.sector)
+                    )
                 });
             s += &format!(
                 "watch: time-weighted coverage {:.4} from {from:.1} s to {:.1} s (simulated), {}, the longest {:.1} s{longest}; {} without a gap\n",
@@ -724,23 +788,36 @@ impl RunReport {
             "leaders: loiter radius {:.0} m asked, {:.1} m as their autopilot flies it\n",
             self.leader_loiter_radius_m, self.leader_flown_radius_m
         );
-        let gap = if self.centralized_m > 0.0 {
-            (self.flown_assignment_m / self.centralized_m - 1.0) * 100.0
+        // The gap only means something when the flown assignment held
+        // every place: one holding fewer flew less without being better.
+        let gap = if self.flown.len() < self.places {
+            format!(
+                "no gap: {} of {} places held",
+                self.flown.len(),
+                self.places
+            )
+        } else if self.centralized_m > 0.0 {
+            format!(
+                "{:+.2} %",
+                (self.flown_assignment_m / self.centralized_m - 1.0) * 100.0
+            )
         } else {
-            0.0
+            "+0.00 %".to_owned()
         };
         s += &format!(
-            "distance pad -> place: flown {:.0} m, centralized optimum {:.0} m ({gap:+.2} %); tracks {:.0} m\n",
+            "distance pad -> place: flown {:.0} m, centralized optimum {:.0} m ({gap}); tracks {:.0} m\n",
             whole(self.flown_assignment_m),
             whole(self.centralized_m),
             whole(self.followers_flown_m)
         );
         s += &format!(
-            "swarm: {} frames ({:.1} per follower), {} delivered, {} lost, {} leader-to-leader, {} rejected\n",
-            self.radio.frames,
+            "swarm: {} sent ({:.1} per follower), {} delivered, {} lost by the radio in the air, {} out of range, {} dropped by a full transmit queue before sending, {} leader-to-leader, {} rejected\n",
+            count(self.radio.frames as usize, "frame"),
             self.frames_per_follower,
-            self.radio.delivered,
+            count(self.radio.delivered as usize, "copy"),
             self.radio.lost,
+            self.radio.out_of_range,
+            self.radio.overflow,
             self.leader_to_leader,
             self.swarm_rejected
         );
@@ -761,15 +838,15 @@ impl RunReport {
         }
         let r = &self.radio;
         s += &format!(
-            "radio channel: busiest second at {:.1} s: {:.1} % airtime, {} frames; in all {:.1} s of airtime for {} bytes, frames waited {:.2} s for the channel (at most {:.3} s), {} dropped by a full transmit queue\n",
+            "radio channel: busiest second at {:.1} s: {:.1} % airtime, {}; in all {:.1} s of airtime for {} bytes, frames waited {:.2} s for the channel (at most {:.3} s), {} never sent (the sender's transmit queue was full)\n",
             r.busiest_second.start_s,
             r.busiest_second.airtime_fraction * 100.0,
-            r.busiest_second.frames,
+            count(r.busiest_second.frames as usize, "frame"),
             r.airtime_s,
             r.bytes,
             r.channel_wait_s,
             r.max_channel_wait_s,
-            r.overflow
+            count(r.overflow as usize, "frame")
         );
         for (lost, back) in &self.restorations {
             match back {
