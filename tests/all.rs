@@ -62,5 +62,6 @@ mod separation;
 mod sim_regressions;
 mod simulate;
 mod sitl_launchers;
+mod summary;
 mod swarm_forged;
 mod swarm_pymavlink;

@@ -14,6 +14,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use super::out::OutDir;
 use super::CliError;
+use crate::fleet::report::count;
 use crate::model::Mission;
 use crate::sim::campaign::{self, FaultPlan};
 
@@ -49,6 +50,99 @@ pub struct SimulateArgs {
     /// `report.json`, the coverage timeline), as `firewatch run` writes it.
     #[arg(long)]
     report: bool,
+}
+
+/// What a replay command repeats of the campaign's command line.
+struct ReplayArgs<'a> {
+    /// The mission file, as given.
+    mission: &'a std::path::Path,
+    /// `--faults`, as given.
+    faults: Option<&'a str>,
+    /// `--time-limit`, as given.
+    time_limit: Option<f64>,
+}
+
+/// `None` as "none", else `f(x)`.
+fn or_none<T: Copy>(x: Option<T>, f: impl Fn(T) -> String) -> String {
+    x.map_or_else(|| "none".to_owned(), f)
+}
+
+/// The campaign's summary: the counts, the means (each over the missions
+/// it applies to, "none" when there are none), every violation, each seed
+/// that ended uncovered with its faults, and for each seed that failed a
+/// check or ended uncovered the command that replays it alone.
+fn summary_text(c: &campaign::Campaign, a: &ReplayArgs, wall_s: f64) -> String {
+    let faults = &c.faults;
+    let s = c.summary();
+    let mut out = String::new();
+    let n = s.missions;
+    out += &format!(
+        "{}: {} (seeds {}..{}), faults {faults}: {} covered at the end, {} not; {} in {}\n",
+        c.mission,
+        count(n, "mission"),
+        c.first_seed,
+        c.end_seed,
+        s.covered,
+        s.uncovered.len(),
+        count(c.violations.len(), "violation"),
+        count(s.failing.len(), "mission")
+    );
+    let over = |m: campaign::Mean| {
+        if m.of == n {
+            String::new()
+        } else {
+            format!(" (over the {} that reached it)", count(m.of, "mission"))
+        }
+    };
+    let gap = match s.gap_pct {
+        Some(g) => format!(
+            "{:+.2} % (mean over the {} that held every place)",
+            g.value,
+            count(g.of, "mission")
+        ),
+        None => "none (no mission held every place)".to_owned(),
+    };
+    out += &format!(
+        "mean full coverage {}, formation {}, {} frames per follower; gap to the optimum {gap}; {wall_s:.1} s of wall time\n",
+        or_none(s.full_coverage_s, |m| format!("{:.1} s{}", m.value, over(m))),
+        or_none(s.formation_s, |m| format!("{:.1} s{}", m.value, over(m))),
+        or_none(s.frames_per_follower, |m| format!("{:.1}", m.value)),
+    );
+    for v in &c.violations {
+        out += &format!(
+            "seed {}: {} at {:.1} s: {}\n",
+            v.seed, v.violation.invariant, v.violation.t_s, v.violation.message
+        );
+    }
+    for r in s.uncovered.iter().filter_map(|&seed| c.record(seed)) {
+        let drawn: Vec<String> = r.faults.iter().map(|f| f.to_string()).collect();
+        out += &format!(
+            "seed {}: {}, {} of {} places held at the end; faults: {}\n",
+            r.seed,
+            r.outcome,
+            r.covered,
+            r.places,
+            if drawn.is_empty() {
+                "none".to_owned()
+            } else {
+                drawn.join(",")
+            }
+        );
+    }
+    let mut flags = String::new();
+    if let Some(f) = a.faults {
+        flags += &format!(" --faults '{f}'");
+    }
+    if let Some(t) = a.time_limit {
+        flags += &format!(" --time-limit {t}");
+    }
+    for seed in &s.replay {
+        out += &format!(
+            "replay: firewatch simulate {} --seeds {seed}{flags}\n",
+            a.mission.display()
+        );
+    }
+    out
 }
 
 /// A campaign that could not fly: a mission the simulation cannot build
@@ -127,7 +221,7 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
         let k = finished.fetch_add(1, Ordering::Relaxed) + 1;
         match &bar {
             Some(b) => {
-                b.set_message(format!("{v} violations"));
+                b.set_message(count(v as usize, "violation"));
                 b.inc(1);
             }
             None => {
@@ -135,11 +229,12 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
                 let spent = started.elapsed().as_secs_f64();
                 let left = spent / k as f64 * (total - k) as f64;
                 eprintln!(
-                    "seed {}: {}, {} violations, {:.2} s ({k}/{total} missions done, {v} violations so far, {left:.0} s left)",
+                    "seed {}: {}, {}, {:.2} s ({k}/{total} missions done, {} so far, {left:.0} s left)",
                     r.seed,
                     r.outcome,
-                    r.violations.len(),
-                    r.wall_s
+                    count(r.violations.len(), "violation"),
+                    r.wall_s,
+                    count(v as usize, "violation")
                 )
             }
         }
@@ -161,50 +256,20 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
     let json = serde_json::to_string_pretty(&c).context("campaign to JSON")?;
     let path = out.write("campaign.json", json.as_bytes())?;
     let n = c.missions.len();
-    let mean = |f: &dyn Fn(&crate::sim::SeedRecord) -> Option<f64>| {
-        let v: Vec<f64> = c.missions.iter().filter_map(f).collect();
-        if v.is_empty() {
-            f64::NAN
-        } else {
-            v.iter().sum::<f64>() / v.len() as f64
-        }
-    };
-    println!(
-        "{}: {n} missions (seeds {}..{}), faults {text}: {} covered at the end, {} violations in {} missions",
-        c.mission,
-        seeds.start,
-        seeds.end,
-        c.covered,
-        c.violations.len(),
-        c.missions.iter().filter(|m| !m.violations.is_empty()).count()
+    let summary = c.summary();
+    print!(
+        "{}",
+        summary_text(
+            &c,
+            &ReplayArgs {
+                mission: &a.mission,
+                faults: a.faults.as_deref(),
+                time_limit: a.time_limit,
+            },
+            wall.elapsed().as_secs_f64()
+        )
     );
-    println!(
-        "mean full coverage {:.1} s, formation {:.1} s, {:.1} frames per follower, gap to the optimum {:+.2} % (mean); {:.1} s of wall time",
-        mean(&|m| m.full_coverage_s),
-        mean(&|m| m.formation_s),
-        mean(&|m| Some(m.frames_per_follower)),
-        mean(&|m| Some(m.gap_pct)),
-        wall.elapsed().as_secs_f64()
-    );
-    let mut failing: Vec<u64> = c.violations.iter().map(|v| v.seed).collect();
-    failing.dedup();
-    for v in &c.violations {
-        println!(
-            "seed {}: {} at {:.1} s: {}",
-            v.seed, v.violation.invariant, v.violation.t_s, v.violation.message
-        );
-    }
-    for s in &failing {
-        let faults = match &a.faults {
-            Some(f) => format!(" --faults '{f}'"),
-            None => String::new(),
-        };
-        println!(
-            "replay: firewatch simulate {} --seeds {s}..{}{faults}",
-            a.mission.display(),
-            s + 1
-        );
-    }
+    let failing = summary.failing;
     println!("wrote {}", path.display());
     if a.report {
         // Its whole report, as `firewatch run` writes it (the mission is
@@ -227,9 +292,108 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
         Ok(())
     } else {
         Err(CliError::GoalNotMet(format!(
-            "{} invariant violations in {} of {n} missions",
-            c.violations.len(),
-            failing.len()
+            "{} in {} of {n}",
+            count(c.violations.len(), "invariant violation"),
+            count(failing.len(), "mission")
         )))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::invariants::Violation;
+    use crate::sim::SeedRecord;
+
+    fn record(seed: u64, covered: usize, violation: bool) -> SeedRecord {
+        SeedRecord {
+            seed,
+            outcome: if covered == 4 {
+                "covered"
+            } else {
+                "not covered"
+            }
+            .into(),
+            end_s: 600.0,
+            full_coverage_s: (covered == 4).then_some(100.0),
+            formation_s: Some(50.0),
+            frames_per_follower: 10.0,
+            covered,
+            places: 4,
+            flown_assignment_m: 100.0 * covered as f64,
+            centralized_m: 400.0,
+            gap_pct: (covered as f64 / 4.0 - 1.0) * 100.0,
+            faults: vec![crate::sim::faults::SimFault::parse("30:3:die").unwrap()],
+            violations: if violation {
+                vec![Violation {
+                    invariant: "separation",
+                    message: "systems 3 and 4 2.0 m apart".into(),
+                    t_s: 12.0,
+                }]
+            } else {
+                vec![]
+            },
+            closest: None,
+            wall_s: 0.1,
+        }
+    }
+
+    #[test]
+    fn every_uncovered_or_failing_seed_gets_its_faults_and_one_replay_command() {
+        let missions = vec![record(4, 4, false), record(5, 2, false), record(6, 4, true)];
+        let violations = missions
+            .iter()
+            .flat_map(|m| {
+                m.violations.iter().map(|v| campaign::SeedViolation {
+                    seed: m.seed,
+                    violation: v.clone(),
+                })
+            })
+            .collect();
+        let c = campaign::Campaign {
+            mission: "m".into(),
+            first_seed: 4,
+            end_seed: 7,
+            faults: "30:3:die".into(),
+            covered: 2,
+            missions,
+            violations,
+        };
+        let text = summary_text(
+            &c,
+            &ReplayArgs {
+                mission: std::path::Path::new("m.toml"),
+                faults: Some("30:3:die"),
+                time_limit: None,
+            },
+            1.0,
+        );
+        assert!(text.contains("3 missions (seeds 4..7)"), "{text}");
+        assert!(text.contains("1 violation in 1 mission\n"), "{text}");
+        assert!(
+            text.contains("seed 5: not covered, 2 of 4 places held at the end; faults: 30:3:die"),
+            "{text}"
+        );
+        assert!(text.contains("seed 6: separation at 12.0 s"), "{text}");
+        let replays: Vec<&str> = text.lines().filter(|l| l.starts_with("replay:")).collect();
+        assert_eq!(
+            replays,
+            [
+                "replay: firewatch simulate m.toml --seeds 5 --faults '30:3:die'",
+                "replay: firewatch simulate m.toml --seeds 6 --faults '30:3:die'",
+            ]
+        );
+        // Seed 5 held half the places on half the optimum's distance: it
+        // is not in the gap, which is that of seeds 4 and 6 (0 %).
+        assert!(
+            text.contains(
+                "gap to the optimum +0.00 % (mean over the 2 missions that held every place)"
+            ),
+            "{text}"
+        );
+        assert!(
+            text.contains("mean full coverage 100.0 s (over the 2 missions that reached it)"),
+            "{text}"
+        );
     }
 }

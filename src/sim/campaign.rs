@@ -188,6 +188,104 @@ pub fn run(
     })
 }
 
+/// A mean and how many missions it is over.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mean {
+    /// The mean.
+    pub value: f64,
+    /// The missions counted.
+    pub of: usize,
+}
+
+impl Mean {
+    /// The mean of `v`; none when `v` is empty (never NaN).
+    pub fn of(v: impl IntoIterator<Item = f64>) -> Option<Mean> {
+        let (sum, n) = v
+            .into_iter()
+            .filter(|x| x.is_finite())
+            .fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+        (n > 0).then(|| Mean {
+            value: sum / n as f64,
+            of: n,
+        })
+    }
+}
+
+/// What a campaign's summary says, computed from its records.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    /// Missions flown.
+    pub missions: usize,
+    /// Missions with full coverage at the end.
+    pub covered: usize,
+    /// Seeds that ended without full coverage, in seed order.
+    pub uncovered: Vec<u64>,
+    /// Seeds with an invariant violation, in seed order.
+    pub failing: Vec<u64>,
+    /// Seeds to replay (uncovered or failing), in seed order, each once.
+    pub replay: Vec<u64>,
+    /// Mean first full coverage over the missions that reached it, s.
+    pub full_coverage_s: Option<Mean>,
+    /// Mean formation time over the missions that formed, s.
+    pub formation_s: Option<Mean>,
+    /// Mean negotiation frames per follower over every mission but
+    /// panicked ones.
+    pub frames_per_follower: Option<Mean>,
+    /// Mean gap to the optimum, percent, over the missions whose flown
+    /// assignment held every place ([`gap_counts`]).
+    pub gap_pct: Option<Mean>,
+}
+
+/// Whether a mission's gap to the optimum enters the campaign's mean: only
+/// when its flown assignment held every place of the mission. A mission
+/// that held fewer flew to fewer places, so its distance is below the
+/// optimum's (which fills every place it can) without being better.
+pub fn gap_counts(r: &SeedRecord) -> bool {
+    r.outcome != "panic" && r.places > 0 && r.covered == r.places && r.centralized_m > 0.0
+}
+
+impl Campaign {
+    /// The summary statistics of its records.
+    pub fn summary(&self) -> Summary {
+        let m = &self.missions;
+        let uncovered: Vec<u64> = m
+            .iter()
+            .filter(|r| r.outcome != "covered")
+            .map(|r| r.seed)
+            .collect();
+        let failing: Vec<u64> = m
+            .iter()
+            .filter(|r| !r.violations.is_empty())
+            .map(|r| r.seed)
+            .collect();
+        let replay = m
+            .iter()
+            .filter(|r| r.outcome != "covered" || !r.violations.is_empty())
+            .map(|r| r.seed)
+            .collect();
+        Summary {
+            missions: m.len(),
+            covered: m.len() - uncovered.len(),
+            uncovered,
+            failing,
+            replay,
+            full_coverage_s: Mean::of(m.iter().filter_map(|r| r.full_coverage_s)),
+            formation_s: Mean::of(m.iter().filter_map(|r| r.formation_s)),
+            frames_per_follower: Mean::of(
+                m.iter()
+                    .filter(|r| r.outcome != "panic")
+                    .map(|r| r.frames_per_follower),
+            ),
+            gap_pct: Mean::of(m.iter().filter(|r| gap_counts(r)).map(|r| r.gap_pct)),
+        }
+    }
+
+    /// The record of `seed`.
+    pub fn record(&self, seed: u64) -> Option<&SeedRecord> {
+        self.missions.iter().find(|r| r.seed == seed)
+    }
+}
+
 /// Why a campaign could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum CampaignError {
@@ -197,4 +295,83 @@ pub enum CampaignError {
     /// A mission could not be simulated.
     #[error(transparent)]
     Simulate(#[from] SimulateError),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(seed: u64, covered: usize, flown_m: f64, violations: usize) -> SeedRecord {
+        let places = 4;
+        let optimum_m = 1000.0;
+        SeedRecord {
+            seed,
+            outcome: if covered == places {
+                "covered"
+            } else {
+                "not covered"
+            }
+            .into(),
+            end_s: 600.0,
+            full_coverage_s: (covered == places).then_some(100.0),
+            formation_s: (covered == places).then_some(90.0),
+            frames_per_follower: 10.0,
+            covered,
+            places,
+            flown_assignment_m: flown_m,
+            centralized_m: optimum_m,
+            gap_pct: (flown_m / optimum_m - 1.0) * 100.0,
+            faults: vec![],
+            violations: (0..violations)
+                .map(|_| Violation {
+                    invariant: "separation",
+                    message: "too close".into(),
+                    t_s: 5.0,
+                })
+                .collect(),
+            closest: None,
+            wall_s: 0.1,
+        }
+    }
+
+    fn campaign(missions: Vec<SeedRecord>) -> Campaign {
+        Campaign {
+            mission: "m".into(),
+            first_seed: 0,
+            end_seed: missions.len() as u64,
+            faults: "none".into(),
+            covered: 0,
+            missions,
+            violations: vec![],
+        }
+    }
+
+    #[test]
+    fn a_mission_covering_fewer_places_does_not_pull_the_gap_below_the_optimum() {
+        // Seed 1 held 2 of 4 places and flew 40 % less than the optimum
+        // for all four: it is left out of the gap.
+        let c = campaign(vec![
+            record(0, 4, 1020.0, 0),
+            record(1, 2, 600.0, 0),
+            record(2, 4, 1000.0, 1),
+        ]);
+        let s = c.summary();
+        let gap = s.gap_pct.unwrap();
+        assert_eq!(gap.of, 2);
+        assert!((gap.value - 1.0).abs() < 1e-9, "{gap:?}");
+        assert!(!gap_counts(&c.missions[1]));
+        assert_eq!(s.uncovered, vec![1]);
+        assert_eq!(s.failing, vec![2]);
+        assert_eq!(s.replay, vec![1, 2]);
+        assert_eq!(s.covered, 2);
+    }
+
+    #[test]
+    fn means_over_no_mission_are_none_not_nan() {
+        let s = campaign(vec![record(0, 1, 100.0, 0)]).summary();
+        assert_eq!(s.full_coverage_s, None);
+        assert_eq!(s.formation_s, None);
+        assert_eq!(s.gap_pct, None);
+        assert_eq!(s.frames_per_follower.unwrap().of, 1);
+    }
 }
