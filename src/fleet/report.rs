@@ -668,9 +668,10 @@ pub fn leader_flown_radius(autopilot: Autopilot, radius_m: f64, alt_amsl_m: f64)
 }
 
 impl RunReport {
-    /// What formed: when every place first had a member, and which
-    /// coalitions had a member on every sector at the end (coalitions named
-    /// as mission.png names their leaders, `L1` ...).
+    /// What formed: when every place first had a member (committed, in
+    /// flight or orbiting), and which coalitions had an orbiting member on
+    /// every sector at the end (`members`; coalitions named as mission.png
+    /// names their leaders, `L1` ...).
     fn formation_line(&self) -> String {
         let sectors = |k: usize| {
             let n = self
@@ -689,31 +690,21 @@ impl RunReport {
         let (formed, short): (Vec<usize>, Vec<usize>) =
             (0..self.members.len()).partition(|&k| self.members[k] >= sectors(k));
         let when = match self.formation_s {
-            Some(t) => format!("every place had a member at {t:.1} s (simulated)"),
+            Some(t) => format!(
+                "every place had a member (holding it or flying to it) at {t:.1} s (simulated)"
+            ),
             None => "never every place with a member at once".to_owned(),
         };
         let end = if short.is_empty() {
-            "every coalition formed and still had a member on each sector at the end".to_owned()
+            "at the end a member orbited every sector of every coalition".to_owned()
         } else {
             let listed: Vec<String> = short
                 .iter()
-                .map(|&k| {
-                    format!(
-                        "{} ({} of {})",
-                        name(k),
-                        self.members[k],
-                        count(sectors(k), "member")
-                    )
-                })
+                .map(|&k| format!("{} {} of {}", name(k), self.members[k], sectors(k)))
                 .collect();
             let ok: Vec<String> = formed.iter().map(|&k| name(k)).collect();
             format!(
-                "at the end {} short of members: {}; formed: {}",
-                if short.len() == 1 {
-                    "this coalition was"
-                } else {
-                    "these coalitions were"
-                },
+                "at the end sectors orbited by a member: {}; every sector orbited: {}",
                 listed.join(", "),
                 if ok.is_empty() {
                     "none".to_owned()
@@ -897,6 +888,36 @@ mod tests {
         assert_eq!(format!("{:.0}", whole(-0.3)), "0");
         assert_eq!(format!("{:.0}", whole(-2.6)), "-3");
         assert_eq!(format!("{:.0}", whole(1234.4)), "1234");
+    }
+
+    #[test]
+    fn formation_names_the_coalitions_short_of_members_and_a_short_run_has_no_gap() {
+        let text = include_str!("../../tests/missions/gcs_small.toml");
+        let mission = Mission::parse(text, std::path::Path::new("gcs_small.toml")).unwrap();
+        let limit = crate::sim::default_limit_s(&mission);
+        let mut r = crate::sim::simulate(&mission, 0, &[], limit)
+            .unwrap()
+            .report;
+        assert!(r.formation_s.is_some(), "formed");
+        let s = r.summary();
+        assert!(
+            s.contains("; at the end a member orbited every sector of every coalition\n"),
+            "{s}"
+        );
+        assert!(!s.contains("inf") && !s.contains("NaN"), "{s}");
+        // As after an interrupt: coalition 2's members gone, one place
+        // held.
+        r.members = vec![2, 0];
+        r.flown.truncate(1);
+        let s = r.summary();
+        assert!(
+            s.contains(
+                "at the end sectors orbited by a member: L2 0 of 2; every sector orbited: L1\n"
+            ),
+            "{s}"
+        );
+        assert!(s.contains("(no gap: 1 of 4 places held)"), "{s}");
+        assert_eq!(count(2, "copy"), "2 copies");
     }
 
     #[test]
