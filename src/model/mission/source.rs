@@ -5,7 +5,6 @@
 
 use std::path::Path;
 
-
 use crate::model::perimeter::{self, PerimeterError};
 
 /// Where `[fire] perimeter` is read from.
