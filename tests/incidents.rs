@@ -92,7 +92,7 @@ fn the_generator_draws_each_defect_kind_when_told_and_none_when_not() {
                 }
                 Defect::SelfTouching => {
                     // The main ring visits one position twice (besides its
-                    // closing one), and today's reader refuses it.
+                    // closing one), and the reader repairs it, saying where.
                     let main = g[0].iter().max_by_key(|p| p[0].len()).unwrap();
                     let ring = &main[0][..main[0].len() - 1];
                     let twice = ring
@@ -100,8 +100,8 @@ fn the_generator_draws_each_defect_kind_when_told_and_none_when_not() {
                         .enumerate()
                         .any(|(k, p)| ring[k + 1..].contains(p));
                     assert!(twice, "{what}");
-                    let e = i.mission().unwrap_err().to_string();
-                    assert!(e.contains("self-intersection"), "{what}: {e}");
+                    let m = i.mission().unwrap_or_else(|e| panic!("{what}: {e}"));
+                    assert!(!m.area.repairs.is_empty(), "{what}: no repair said");
                 }
                 Defect::ThreeD => {
                     assert!(
