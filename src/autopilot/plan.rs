@@ -316,13 +316,20 @@ impl Adapter {
                 Flow::Next => {
                     let refusals = plan.patience.refusals();
                     if refusals > 0 {
+                        // One line per step the vehicle made us wait for
+                        // (the refusals themselves are DEBUG: ArduCopter
+                        // refuses to arm until its EKF uses GPS, every boot).
+                        let step = &plan.steps[plan.at];
+                        let done = match step {
+                            Step::Arm => "armed".to_owned(),
+                            s => format!("{s:?} done"),
+                        };
                         tracing::info!(
                             sysid = ?self.sysid,
-                            step = ?plan.steps[plan.at],
-                            refusals,
-                            after_s = now - plan.patience.since,
                             reasons = %plan.patience.summary(),
-                            "done after the vehicle said \"not yet\""
+                            "{done} after {refusals} refusals in {:.0} s: {}",
+                            now - plan.patience.since,
+                            plan.patience.last_reason().unwrap_or("no reason given"),
                         );
                     }
                     plan.advance();
@@ -390,7 +397,10 @@ impl Adapter {
         };
         let count = plan.patience.note(&reason);
         if count == 1 {
-            tracing::warn!(
+            // Expected while a vehicle boots (PROTOCOL.md's boot timeline):
+            // DEBUG; the step's outcome is logged once, at INFO when done,
+            // at WARN when its deadline passes.
+            tracing::debug!(
                 sysid = ?self.sysid,
                 command = ?r.command,
                 ack = ?r.ack,

@@ -28,6 +28,8 @@
 //! fixed base plus simulated time in a simulation). The [`Signer`] keeps the
 //! timestamps strictly increasing whatever it is given.
 
+mod rejects;
+
 use std::collections::VecDeque;
 
 use mavlink::MavHeader;
@@ -323,6 +325,7 @@ pub struct SwarmEndpoint {
     out: VecDeque<Vec<u8>>,
     shape: Option<FleetShape>,
     perimeters: Reassembler,
+    rejects: rejects::Rejects,
 }
 
 impl SwarmEndpoint {
@@ -342,6 +345,7 @@ impl SwarmEndpoint {
             out: VecDeque::new(),
             shape: None,
             perimeters: Reassembler::new(),
+            rejects: rejects::Rejects::default(),
         }
     }
 
@@ -449,13 +453,30 @@ impl SwarmEndpoint {
         let shape = self.shape.as_ref();
         let own = self.sysid;
         let perimeters = &mut self.perimeters;
-        // `feed` ends the datagram with the deframer's `finish()`.
-        self.verifier
-            .feed(&mut self.deframer, datagram, ts, |(h, _, msg), _sig| {
+        let rejects = &mut self.rejects;
+        // The datagram is whole: `finish()` ends it (as `Verifier::feed`).
+        self.deframer.push(datagram);
+        self.deframer.finish();
+        let mut verified = Vec::new();
+        while let Some(frame) = self.deframer.next() {
+            let Some(raw) = self.deframer.frame_bytes() else {
+                continue;
+            };
+            match self.verifier.verify(raw, ts) {
+                Ok(_) => verified.push(frame),
+                Err(e) => {
+                    // The source system of a MAVLink 2 frame: byte 5.
+                    let source = raw.get(5).copied().unwrap_or(0);
+                    rejects.rejected(own, source, ts, "swarm frame rejected", &e);
+                }
+            }
+        }
+        for (h, _, msg) in verified {
+            {
                 let source = h.system_id as u8;
                 if source == own {
                     counters.own += 1;
-                    return;
+                    continue;
                 }
                 // From anyone (an operator, the runner): the reassembler
                 // counts what it refuses.
@@ -468,7 +489,7 @@ impl SwarmEndpoint {
                         Ok(None) => {}
                         Err(e) => tracing::debug!(error = %e, "perimeter chunk dropped"),
                     }
-                    return;
+                    continue;
                 }
                 match Self::admit(ids, shape, source, &msg) {
                     Ok(Some(item)) => {
@@ -482,20 +503,18 @@ impl SwarmEndpoint {
                         got.push(item);
                     }
                     Ok(None) => counters.stale += 1,
-                    Err(Refused::Decode(e @ DecodeError::OutOfRange { .. })) => {
-                        counters.out_of_range += 1;
-                        tracing::debug!(error = %e, "swarm frame refused");
-                    }
-                    Err(Refused::Decode(e)) => {
-                        counters.undecodable += 1;
-                        tracing::debug!(error = %e, "swarm frame dropped");
-                    }
-                    Err(Refused::Shape(e)) => {
-                        counters.out_of_range += 1;
-                        tracing::debug!(error = %e, "swarm frame refused");
+                    Err(e) => {
+                        match e {
+                            Refused::Decode(DecodeError::OutOfRange { .. }) | Refused::Shape(_) => {
+                                counters.out_of_range += 1
+                            }
+                            Refused::Decode(_) => counters.undecodable += 1,
+                        }
+                        rejects.rejected(own, source, ts, "swarm frame refused", &e);
                     }
                 }
-            });
+            }
+        }
         got
     }
 
