@@ -10,6 +10,7 @@
 pub mod coverage;
 pub mod fire;
 pub mod observe;
+pub mod pace;
 pub mod processes;
 pub mod progress;
 pub mod radio;

@@ -36,6 +36,11 @@ pub struct RunProgress {
     pub phases: Vec<(&'static str, usize)>,
     /// Drones whose last status is older than [`STATUS_STALE_S`].
     pub silent: usize,
+    /// The speedup asked and the clock's rate now (lower when the host
+    /// cannot keep up, src/fleet/pace.rs); 0: not told.
+    pub asked: f64,
+    /// See `asked`.
+    pub rate: f64,
 }
 
 impl RunProgress {
@@ -67,6 +72,17 @@ impl RunProgress {
                 .map(|((_, name), n)| (*name, n))
                 .collect(),
             silent,
+            asked: 0.0,
+            rate: 0.0,
+        }
+    }
+
+    /// The same, flying at `rate` of the `asked` speedup.
+    pub fn at_rate(self, asked: f64, rate: f64) -> RunProgress {
+        RunProgress {
+            asked,
+            rate,
+            ..self
         }
     }
 
@@ -86,12 +102,20 @@ impl fmt::Display for RunProgress {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{:.1} s simulated, {:.1}x real time, {} of {} places covered, drones:",
+            "{:.1} s simulated, {:.1}x real time, {} of {} places covered",
             self.sim_s,
             self.factor(),
             self.covered,
             self.places
         )?;
+        if self.rate > 0.0 && self.rate < self.asked * 0.999 {
+            write!(
+                f,
+                " (clock slowed to {:.1}x of {}x asked: the host cannot keep up)",
+                self.rate, self.asked
+            )?;
+        }
+        write!(f, ", drones:")?;
         if self.phases.is_empty() && self.silent == 0 {
             return write!(f, " none heard");
         }
@@ -120,6 +144,7 @@ mod tests {
             places: 9,
             phases: vec![("negotiating", 4), ("orbiting", 3)],
             silent: 1,
+            ..RunProgress::default()
         };
         assert_eq!(
             p.to_string(),
@@ -129,5 +154,11 @@ mod tests {
             RunProgress::default().to_string(),
             "0.0 s simulated, 0.0x real time, 0 of 0 places covered, drones: none heard"
         );
+        assert_eq!(
+            RunProgress::default().at_rate(20.0, 8.0).to_string(),
+            "0.0 s simulated, 0.0x real time, 0 of 0 places covered (clock slowed to 8.0x of 20x asked: the host cannot keep up), drones: none heard"
+        );
+        let asked = RunProgress::default().at_rate(20.0, 20.0).to_string();
+        assert!(!asked.contains("slowed"), "{asked}");
     }
 }

@@ -559,8 +559,9 @@ impl Goal {
 pub struct RunReport {
     /// Mission name.
     pub mission: String,
-    /// Simulated time per wall time.
-    pub speedup: f64,
+    /// Simulated time per wall time: asked, and flown (lowered by the
+    /// runner when the host could not keep up, src/fleet/pace.rs).
+    pub speedup: super::pace::Speedup,
     /// True when the run ended by its end rule ([`End::Done`]) with every
     /// place of [`RunReport::goal`] covered; false when a limit or a
     /// signal cut it short.
@@ -675,8 +676,14 @@ impl RunReport {
         });
         s += &format!(
             "mission {}: full coverage {full}, {:.1} s of wall time at {}x\n",
-            self.mission, self.wall_s, self.speedup
+            self.mission, self.wall_s, self.speedup.asked
         );
+        if self.speedup.flown_min < self.speedup.asked * 0.95 {
+            s += &format!(
+                "speedup: {}x asked, {:.1}x flown on average, {:.1}x at the slowest (the host could not keep up)\n",
+                self.speedup.asked, self.speedup.flown_mean, self.speedup.flown_min
+            );
+        }
         if let Some(t) = self.formation_s {
             s += &format!("formation: every place had a member at {t:.1} s (simulated)\n");
         }

@@ -123,7 +123,17 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
         None => None,
     };
     let (stop_tx, stop_rx) = watch::channel(false);
-    let clock = SimClock::new(opts.speedup);
+    // A clock the runner may slow down (src/fleet/pace.rs): only when
+    // every vehicle and companion runs in this process on it. Companion
+    // processes and real autopilots keep their own clocks at the speedup
+    // asked, so the runner only measures its lag then.
+    let paced = opts.processes.is_none() && mission.fleet.real_endpoints().is_empty();
+    let clock = if paced {
+        SimClock::paced(opts.speedup)
+    } else {
+        SimClock::new(opts.speedup)
+    };
+    let pacer = tokio::spawn(pace_the_clock(clock, paced, stop_rx.clone()));
     let loopback = IpAddr::from([127, 0, 0, 1]);
 
     // The vehicles' frames come back to the runner (tlogs, relay).
@@ -275,14 +285,13 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
     // tracker's own full coverage).
     let mut goal_since: Option<f64> = None;
     let end: End;
+    let mut speed = super::pace::Flown::new(opts.speedup);
     let publish = |tracker: &Tracker, now: f64| {
         if let Some(p) = &opts.progress {
-            p.send_replace(RunProgress::of(
-                tracker,
-                places,
-                now,
-                wall.elapsed().as_secs_f64(),
-            ));
+            p.send_replace(
+                RunProgress::of(tracker, places, now, wall.elapsed().as_secs_f64())
+                    .at_rate(opts.speedup, clock.rate()),
+            );
         }
     };
     loop {
@@ -326,6 +335,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
             }
             _ = tick.tick() => {
                 let now = clock.now();
+                speed.sample(wall.elapsed().as_secs_f64(), now);
                 tracker.tick(now);
                 if let Some(f) = fire.as_mut().filter(|f| now >= f.next_s) {
                     let stamp = crate::link::signing::Timestamp::from_system_time(std::time::SystemTime::now());
@@ -372,7 +382,9 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
         }
     }
     publish(&tracker, clock.now());
+    speed.sample(wall.elapsed().as_secs_f64(), clock.now());
     let _ = stop_tx.send(true);
+    let _ = pacer.await;
     let companion_processes = children.len();
     let mut rejected = if children.is_empty() {
         0
@@ -413,7 +425,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
         .sum();
     let report = RunReport {
         mission: mission.mission.name.clone(),
-        speedup: opts.speedup,
+        speedup: speed.speedup(),
         // Ended by the end rule: the goal held (whatever failed on the
         // way); not when a limit or a signal cut the mission short.
         goal_met: end == End::Done,
@@ -451,6 +463,49 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
     };
     let inst = Arc::try_unwrap(inst).unwrap_or_else(|a| (*a).clone());
     Ok((report, inst))
+}
+
+/// The pacer: wakes every [`crate::clock::BEAT`] of wall time, tells
+/// the clock it is alive (a paced clock skips the stalls in between) and
+/// how late it woke to [`super::pace::Pace`], which lowers the clock's
+/// rate while the host cannot keep up (only when `paced`: else it says so
+/// and the clock keeps its speedup), until `stop`.
+async fn pace_the_clock(clock: SimClock, paced: bool, mut stop: watch::Receiver<bool>) {
+    use crate::clock::BEAT;
+    let asked = clock.asked();
+    let mut pace = super::pace::Pace::new(asked);
+    let start = tokio::time::Instant::now();
+    let mut due = start + BEAT;
+    let mut warned = false;
+    loop {
+        tokio::select! {
+            _ = tokio::time::sleep_until(due) => {}
+            _ = stop.changed() => break,
+        }
+        let w = tokio::time::Instant::now();
+        clock.beat(w, true);
+        let late = w.saturating_duration_since(due).as_secs_f64();
+        due = (due + BEAT).max(w + BEAT / 2);
+        let Some(rate) = pace.woke(w.duration_since(start).as_secs_f64(), late) else {
+            continue;
+        };
+        if !paced {
+            if !warned {
+                tracing::warn!(asked, could = rate, "the host cannot keep up with the speedup asked, and companion processes or real autopilots keep it: lower --speedup");
+                warned = true;
+            }
+            continue;
+        }
+        let stalled_s = clock.stalled_s();
+        clock.set_rate(rate);
+        if rate < asked && !warned {
+            tracing::warn!(asked, rate, stalled_s, "the host cannot keep up: the clock slows down (the progress line and report.json say how much)");
+            warned = true;
+        } else {
+            tracing::info!(asked, rate, stalled_s, "clock rate");
+        }
+    }
+    clock.beat(tokio::time::Instant::now(), false);
 }
 
 /// Create `path` for a secret: readable and writable by its owner only

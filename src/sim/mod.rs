@@ -122,7 +122,7 @@ pub fn simulate(
         .sum();
     let report = RunReport {
         mission: mission.mission.name.clone(),
-        speedup: f64::INFINITY,
+        speedup: crate::fleet::pace::Speedup::fixed(f64::INFINITY),
         goal_met: t.full_since.is_some(),
         goal: crate::fleet::report::Goal::every_place(&inst),
         end: None,
