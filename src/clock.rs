@@ -23,7 +23,7 @@ pub const BEAT: Duration = Duration::from_millis(10);
 
 /// Wall time without a beat after which a paced clock stops simulated time
 /// until the next beat: the run was stalled.
-pub const STALL: Duration = Duration::from_millis(40);
+pub const STALL: Duration = Duration::from_millis(20);
 
 /// Simulated time from the wall instant `wall` on: `sim` seconds then, at
 /// `rate` simulated seconds per wall second.
@@ -235,14 +235,14 @@ mod tests {
             stalled_s: 0.0,
         };
         // Beats on time: simulated time follows the wall.
-        assert!((p.now_at(w0 + ms(30)) - 0.6).abs() < 1e-9);
-        p.beat = Some(w0 + ms(30));
-        // Nothing ran for 200 ms: only STALL (40 ms) of it counts.
-        let t = p.now_at(w0 + ms(230));
-        assert!((t - 0.6 - 0.8).abs() < 1e-9, "{t}");
-        assert!((p.stalled_s - 0.16).abs() < 1e-9);
+        assert!((p.now_at(w0 + ms(15)) - 0.3).abs() < 1e-9);
+        p.beat = Some(w0 + ms(15));
+        // Nothing ran for 200 ms: only STALL (20 ms) of it counts.
+        let t = p.now_at(w0 + ms(215));
+        assert!((t - 0.3 - 0.4).abs() < 1e-9, "{t}");
+        assert!((p.stalled_s - 0.18).abs() < 1e-9);
         // And it goes on from there at the same rate.
-        assert!((p.now_at(w0 + ms(240)) - 1.6).abs() < 1e-9);
+        assert!((p.now_at(w0 + ms(225)) - 0.9).abs() < 1e-9);
     }
 
     #[test]

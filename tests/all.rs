@@ -57,6 +57,7 @@ mod relief;
 mod replan;
 mod return_band;
 mod roster;
+mod run_logs;
 mod run_mission;
 mod separation;
 mod sim_regressions;

@@ -12,14 +12,15 @@
 use serde::{Deserialize, Serialize};
 
 /// Simulated seconds a wake-up may be late (its 90th percentile over a
-/// window): well under the shortest silence timer (1 s of the swarm
-/// statuses, 3 s of the autopilot's heartbeats).
-pub const LAG_BUDGET_S: f64 = 0.1;
+/// window): a twelfth of the shortest silence timer, the autopilot's 3 s
+/// without a HEARTBEAT ([`crate::autopilot::LOST_AFTER_S`]; a member or a
+/// leader is lost after 10 s).
+pub const LAG_BUDGET_S: f64 = 0.25;
 
 /// Wall seconds of one window of wake-ups.
 pub const WINDOW_S: f64 = 1.0;
 
-/// Calm windows (lag under a third of the budget) before the rate goes up.
+/// Calm windows (lag under half the budget) before the rate goes up.
 pub const CALM_WINDOWS: u32 = 3;
 
 /// The rate controller.
@@ -73,7 +74,7 @@ impl Pace {
             // Down at once, at least by a fifth, at most by half.
             let needed = LAG_BUDGET_S / p90;
             self.rate = needed.clamp(old * 0.5, old * 0.8).max(self.floor);
-        } else if lag < LAG_BUDGET_S / 3.0 {
+        } else if lag < LAG_BUDGET_S / 2.0 {
             self.calm += 1;
             if self.calm >= CALM_WINDOWS {
                 self.calm = 0;
@@ -181,8 +182,10 @@ mod tests {
     #[test]
     fn a_host_that_keeps_up_flies_at_the_speedup_asked() {
         let mut p = Pace::new(20.0);
-        // 1 ms late: 0.02 s simulated, under the budget.
+        // 1 ms late: 0.02 s simulated; 12 ms: 0.24 s, under the budget.
         let (rates, _) = feed(&mut p, 0.0, 1000, 0.001);
+        assert!(rates.is_empty(), "{rates:?}");
+        let (rates, _) = feed(&mut p, 10.0, 1000, 0.012);
         assert!(rates.is_empty(), "{rates:?}");
         assert_eq!(p.rate(), 20.0);
     }
@@ -190,14 +193,17 @@ mod tests {
     #[test]
     fn late_wake_ups_lower_the_rate_to_the_budget_and_calm_raises_it() {
         let mut p = Pace::new(20.0);
-        // 20 ms late at 20x: 0.4 s simulated. Down by half twice, to 5x
-        // (0.1 s / 20 ms), where it stays.
+        // 20 ms late at 20x: 0.4 s simulated. Down to 12.5x (0.25 s /
+        // 20 ms), where it stays.
         let (rates, t) = feed(&mut p, 0.0, 500, 0.020);
-        assert_eq!(rates, vec![10.0, 5.0]);
-        assert_eq!(p.rate(), 5.0);
+        assert_eq!(rates, vec![12.5]);
+        assert_eq!(p.rate(), 12.5);
+        // 80 ms late: down by half at most per window, to 3.125x.
+        let (rates, t) = feed(&mut p, t, 500, 0.080);
+        assert_eq!(rates, vec![6.25, 3.125]);
         // Calm again: up by a fifth every three windows, never past 20x.
-        let (rates, _) = feed(&mut p, t, 3000, 0.001);
-        assert_eq!(rates.first(), Some(&6.0));
+        let (rates, _) = feed(&mut p, t, 5000, 0.001);
+        assert_eq!(rates.first(), Some(&3.75));
         assert_eq!(p.rate(), 20.0);
         assert!(rates.windows(2).all(|w| w[1] > w[0]));
     }
