@@ -559,8 +559,9 @@ impl Goal {
 pub struct RunReport {
     /// Mission name.
     pub mission: String,
-    /// Simulated time per wall time.
-    pub speedup: f64,
+    /// Simulated time per wall time: asked, and flown (lowered by the
+    /// runner when the host could not keep up, src/fleet/pace.rs).
+    pub speedup: super::pace::Speedup,
     /// True when the run ended by its end rule ([`End::Done`]) with every
     /// place of [`RunReport::goal`] covered; false when a limit or a
     /// signal cut it short.
@@ -722,8 +723,8 @@ impl RunReport {
         let full = self.full_coverage_s.map_or("not reached".to_owned(), |t| {
             format!("{t:.1} s (simulated)")
         });
-        let pace = if self.speedup.is_finite() {
-            format!("at {}x", self.speedup)
+        let pace = if self.speedup.asked.is_finite() {
+            format!("at {}x", self.speedup.asked)
         } else {
             "unpaced (simulated as fast as it computes)".to_owned()
         };
@@ -731,6 +732,12 @@ impl RunReport {
             "mission {}: full coverage {full}, {:.1} s of wall time {pace}\n",
             self.mission, self.wall_s
         );
+        if self.speedup.flown_min < self.speedup.asked * 0.95 {
+            s += &format!(
+                "speedup: {}x asked, {:.1}x flown on average, {:.1}x at the slowest (the host could not keep up)\n",
+                self.speedup.asked, self.speedup.flown_mean, self.speedup.flown_min
+            );
+        }
         s += &self.formation_line();
         s += &format!(
             "coverage: {} of {} places held at the end; members per coalition {:?}\n",
