@@ -21,7 +21,9 @@
 //! 2. `P` must be clear of what every other drone holds, as last heard.
 //! 3. A request `Q` of another drone `y` that conflicts with `P`: when `Q`
 //!    also conflicts with what `x` holds, `y` cannot move before `x`, and
-//!    `x` goes on; otherwise the lower system id goes first: `x` withdraws
+//!    `x` goes on; otherwise the request that climbs higher goes first (a
+//!    stack is filled from the top: the next climbs under it), of two as
+//!    high the lower system id: `x` withdraws
 //!    its request while `y`'s is out (and asks again afterwards, with a
 //!    new `since`), or `x` waits until `y` has withdrawn.
 //! 4. `P` is frozen from its first status to its clearance: it is
@@ -85,6 +87,24 @@ pub const DETOUR_AFTER_S: f64 = 5.0;
 
 /// A leg counts as flown once the vehicle is this close to its end, metres.
 pub const LEG_DONE_M: f64 = 3.0;
+
+/// The highest point of a reservation, decimetres above home, as
+/// FW_STATUS carries it: the two drones that compare their requests
+/// compare the same numbers.
+fn top_dm(r: &Reservation) -> i64 {
+    r.points()
+        .iter()
+        .map(|p| (p.alt_m * 10.0).round() as i64)
+        .max()
+        .unwrap_or(0)
+}
+
+/// Of two conflicting requests, whether `a` goes first: the one that
+/// climbs higher (so that the next climbs under it, as a stack is filled
+/// from the top), then the lower system id.
+fn goes_first(a: (i64, u8), b: (i64, u8)) -> bool {
+    a.0 > b.0 || (a.0 == b.0 && a.1 < b.1)
+}
 
 /// What a drone last said of itself.
 #[derive(Debug, Clone, Copy)]
@@ -423,7 +443,7 @@ impl Clearance {
                 if blocked_by_me {
                     continue;
                 }
-                if y < self.me {
+                if goes_first((top_dm(&q), y), (top_dm(&p), self.me)) {
                     req.yielded_to = Some(y);
                     return Err(Wait::Request(y));
                 }
