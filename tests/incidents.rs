@@ -44,7 +44,14 @@ fn features(geojson: &str) -> Vec<Vec<Vec<Vec<Vec<f64>>>>> {
 /// or in transit at the time limit: its staging area's launches held one
 /// after another, multicopter leaders late on station; docs/simulation.md,
 /// "Generated incidents"): asserted once that is fixed.
-const TOLERATED: [&str; 3] = ["separation", "battery-reserve", "full-coverage-at-optimum"];
+/// What a generated incident may still break: its coverage (many draw
+/// followers too few or too far for their places, and launches and
+/// transits take their turns), and the separation where an autopilot
+/// flies a failsafe of its own: drones do not yet leave with their
+/// reserve in every mission, so a multicopter leader's battery failsafe
+/// (RTL) flies it home outside what it was cleared for (seed 11, at the
+/// end of its mission). The separation count is printed.
+const TOLERATED: [&str; 2] = ["full-coverage-at-optimum", "separation"];
 
 #[test]
 fn the_generator_draws_each_defect_kind_when_told_and_none_when_not() {
@@ -205,11 +212,10 @@ fn the_command_line_needs_a_mission_or_incidents() {
 }
 
 #[test]
-fn fifty_incidents_break_no_invariant_but_the_separation() {
-    // The campaign's default draws every defect (`--defects all`); the
-    // perimeter reader refuses self-touching rings until it repairs them,
-    // so the incidents here leave them out.
-    let defects = Defects::loadable();
+fn fifty_incidents_break_no_invariant_but_coverage_and_a_failsafe_s_separation() {
+    // Every defect the campaign draws (`--defects all`): the perimeter
+    // reader repairs them all.
+    let defects = Defects::all();
     let c = campaign::run_flights(
         Flights::Incidents {
             defects: &defects,
@@ -226,20 +232,20 @@ fn fifty_incidents_break_no_invariant_but_the_separation() {
     assert!(c.missions.iter().all(|m| m.incident.is_some()));
     let by: BTreeMap<&str, usize> = c.by_invariant();
     let separation = by.get("separation").copied().unwrap_or(0);
+    println!("separation violations: {separation}"); // separation: asserted once drones leave with their reserve
+    let held: usize = c.missions.iter().map(|m| m.covered).sum();
+    let places: usize = c.missions.iter().map(|m| m.places).sum();
     println!(
-        "50 incidents: {} covered at the end, violations by invariant {by:?}",
+        "50 incidents: {} covered at the end, {held} of {places} places held, violations by invariant {by:?}",
         c.covered
     );
-    println!("separation violations: {separation}"); // separation: asserted once the construction lands
-    let coverage = by.get("full-coverage-at-optimum").copied().unwrap_or(0);
-    println!("full-coverage-at-optimum violations: {coverage}"); // full coverage: asserted once fixed
     let other: Vec<String> = c
         .violations
         .iter()
         .filter(|v| !TOLERATED.contains(&v.violation.invariant))
         .map(|v| {
             format!(
-                "seed {}: {} at {:.1} s: {} (replay: firewatch simulate --incidents --seeds {}..{} --defects all,-self-touching)",
+                "seed {}: {} at {:.1} s: {} (replay: firewatch simulate --incidents --seeds {}..{})",
                 v.seed,
                 v.violation.invariant,
                 v.violation.t_s,

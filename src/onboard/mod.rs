@@ -312,7 +312,14 @@ impl Companion {
     /// the last position the vehicle reported, fresh or not: an autopilot
     /// that comes back after a reboot is planned for in the frame that
     /// shows it, before its position is fresh again.
+    ///
+    /// From the ground a launch is the clearance's
+    /// ([`crate::drone::clearance`]): the hold is for a climb asked for
+    /// again in the air, after an autopilot reset, which the adapter
+    /// plans from where the vehicle is, outside the climb it was cleared
+    /// for.
     fn hold_launch(&mut self, t: Time) {
+        let in_air = self.where_().is_some_and(|(at, _)| at.alt_m > AIRBORNE_M);
         let holder = self
             .adapter
             .state()
@@ -320,7 +327,8 @@ impl Companion {
             .as_ref()
             .filter(|p| self.drone.launching() && (p.lat, p.lon) != (0.0, 0.0))
             .map(|p| self.instance.scenario.origin.to_local(p.lat, p.lon))
-            .and_then(|home| self.drone.launch_holder(home, t));
+            .and_then(|home| self.drone.launch_holder(home, t))
+            .filter(|_| in_air);
         if holder != self.launch_holder {
             match holder {
                 Some(by) => tracing::info!(sysid = self.sysid, ?by, "launch held"),
