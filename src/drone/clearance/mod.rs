@@ -85,6 +85,10 @@ pub const LOOK_EVERY_S: f64 = 0.5;
 /// for a detour at another height, seconds.
 pub const DETOUR_AFTER_S: f64 = 5.0;
 
+/// How far a blocked return may first fly towards home in its band,
+/// metres, nearest first ([`path::detour`]).
+pub const RETURN_DETOURS_M: [f64; 3] = [100.0, 200.0, 400.0];
+
 /// A leg counts as flown once the vehicle is this close to its end, metres.
 pub const LEG_DONE_M: f64 = 3.0;
 
@@ -186,7 +190,8 @@ impl Clearance {
     /// for [`DETOUR_AFTER_S`] may fly at one of `alts` instead, nearest
     /// its own height first (the follower bands and the return band: a
     /// transit that crosses another's in its band crosses it a band
-    /// above or below).
+    /// above or below); a blocked return may first fly out towards home in
+    /// its band ([`RETURN_DETOURS_M`]).
     pub fn with_detours(mut self, alts: Vec<f64>) -> Clearance {
         self.detour_alts = alts;
         self
@@ -386,12 +391,16 @@ impl Clearance {
         from: Point,
         detour: &impl Fn(&Intent, Point, f64) -> Option<(Reservation, Vec<Intent>)>,
     ) -> Option<(f64, Reservation)> {
-        let Intent::GoTo { alt_m, .. } = *intent else {
-            return None;
+        let variants: Vec<f64> = match *intent {
+            Intent::GoTo { alt_m, .. } => {
+                let mut alts = self.detour_alts.clone();
+                alts.sort_by(|a, b| (a - alt_m).abs().total_cmp(&(b - alt_m).abs()));
+                alts.into_iter().filter(|a| *a != alt_m).collect()
+            }
+            Intent::Return { .. } if !self.detour_alts.is_empty() => RETURN_DETOURS_M.to_vec(),
+            _ => return None,
         };
-        let mut alts = self.detour_alts.clone();
-        alts.sort_by(|a, b| (a - alt_m).abs().total_cmp(&(b - alt_m).abs()));
-        alts.into_iter().filter(|a| *a != alt_m).find_map(|a| {
+        variants.into_iter().find_map(|a| {
             let (r, _) = detour(intent, from, a)?;
             let clear = self
                 .heard

@@ -155,41 +155,75 @@ pub fn reservation(
     Some(Reservation::new(&points, hold))
 }
 
-/// A multicopter's go-to flown at another height: straight up or down to
-/// `alt_m` where it starts, across at it, and to the go-to's own height
-/// over its target; with the go-tos that fly it, in order. `None` for
-/// anything but a multicopter's go-to.
+/// A multicopter's move flown another way when what another drone holds
+/// is in its way, with the go-tos that fly it, in order; `None` for a
+/// plane and for other intents.
+///
+/// - A go-to at another height, `variant_m`: straight up or down where it
+///   starts, across at that height, and to the go-to's own height over
+///   its target.
+/// - A return that first flies `variant_m` towards home in its band (out
+///   of a sector whose relief orbits under it), then comes down and
+///   returns as asked.
 pub fn detour(
     intent: &Intent,
     ctx: &Context,
     origin: &GeoOrigin,
-    alt_m: f64,
+    variant_m: f64,
 ) -> Option<(Reservation, Vec<Intent>)> {
-    let Intent::GoTo {
-        lat,
-        lon,
-        alt_m: to_alt,
-        speed_mps,
-    } = *intent
-    else {
-        return None;
-    };
     if ctx.family == Family::ArduPlane {
         return None;
     }
     let (base, _) = slack_of(ctx.family);
     let f = ctx.from;
-    let to = origin.to_local(lat, lon);
     let pt = |xy: Vec2, alt: f64| Point::new(xy, alt).with_slack(base);
-    let r = Reservation::new(&[f, pt(f.xy, alt_m), pt(to, alt_m), pt(to, to_alt)], 0.0);
-    let (flat, flon) = origin.to_wgs84(f.xy);
-    let go = |lat: f64, lon: f64, alt_m: f64| Intent::GoTo {
-        lat,
-        lon,
-        alt_m,
-        speed_mps,
-    };
-    Some((r, vec![go(flat, flon, alt_m), go(lat, lon, alt_m), *intent]))
+    match *intent {
+        Intent::GoTo {
+            lat,
+            lon,
+            alt_m: to_alt,
+            speed_mps,
+        } => {
+            let alt_m = variant_m;
+            let to = origin.to_local(lat, lon);
+            let r = Reservation::new(&[f, pt(f.xy, alt_m), pt(to, alt_m), pt(to, to_alt)], 0.0);
+            let (flat, flon) = origin.to_wgs84(f.xy);
+            let go = |lat: f64, lon: f64, alt_m: f64| Intent::GoTo {
+                lat,
+                lon,
+                alt_m,
+                speed_mps,
+            };
+            Some((r, vec![go(flat, flon, alt_m), go(lat, lon, alt_m), *intent]))
+        }
+        Intent::Return { alt_m } => {
+            let to_home = ctx.home - f.xy;
+            let d = to_home.norm();
+            if d <= variant_m {
+                return None;
+            }
+            let out = f.xy + to_home * (variant_m / d);
+            let r = Reservation::new(
+                &[
+                    f,
+                    pt(out, f.alt_m),
+                    pt(out, alt_m),
+                    pt(ctx.home, alt_m),
+                    pt(ctx.home, 0.0),
+                ],
+                0.0,
+            );
+            let (lat, lon) = origin.to_wgs84(out);
+            let go = Intent::GoTo {
+                lat,
+                lon,
+                alt_m: f.alt_m,
+                speed_mps: crate::autopilot::intent::DEFAULT_LOITER_SPEED_MPS,
+            };
+            Some((r, vec![go, *intent]))
+        }
+        _ => None,
+    }
 }
 
 #[cfg(test)]
