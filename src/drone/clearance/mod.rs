@@ -23,9 +23,10 @@
 //!    also conflicts with what `x` holds, `y` cannot move before `x`, and
 //!    `x` goes on; otherwise the request that climbs higher goes first (a
 //!    stack is filled from the top: the next climbs under it), of two as
-//!    high the lower system id: `x` withdraws
-//!    its request while `y`'s is out (and asks again afterwards, with a
-//!    new `since`), or `x` waits until `y` has withdrawn.
+//!    high the lower system id: `x` withdraws its request while `y`'s is
+//!    out (and asks again afterwards, with a new `since`), or `x` waits
+//!    until `y` has withdrawn. A detour ([`Clearance::with_detours`]) is a
+//!    new request, with a new `since`.
 //! 4. `P` is frozen from its first status to its clearance: it is
 //!    reckoned from where the vehicle rests (a hover point, the centre of
 //!    its circle, its pad), so a drone still on its way asks only once it
