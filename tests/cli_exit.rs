@@ -18,13 +18,6 @@ fn firewatch() -> Command {
     Command::new(env!("CARGO_BIN_EXE_firewatch"))
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("cli-exit-{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 fn small() -> String {
     std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -82,7 +75,7 @@ fn report(out: &Path) -> Value {
 
 #[test]
 fn a_bad_mission_exits_2_and_leaves_no_output_folder() {
-    let dir = scratch("bad");
+    let dir = crate::common::scratch("cli-exit-bad");
     let bad = write(
         &dir,
         "bad.toml",
@@ -125,7 +118,7 @@ fn a_bad_mission_exits_2_and_leaves_no_output_folder() {
 
 #[test]
 fn a_simulation_that_fails_leaves_no_empty_folder() {
-    let dir = scratch("sim-fails");
+    let dir = crate::common::scratch("cli-exit-sim-fails");
     let m = write(&dir, "m.toml", &small());
     let out = dir.join("out");
     let o = firewatch()
@@ -141,7 +134,7 @@ fn a_simulation_that_fails_leaves_no_empty_folder() {
 
 #[test]
 fn an_infeasible_mission_exits_4_with_plans_reason_before_anything_starts() {
-    let dir = scratch("infeasible");
+    let dir = crate::common::scratch("cli-exit-infeasible");
     let m = write(&dir, "few.toml", &short_of_followers());
     let out = dir.join("out");
     let o = run(&[], &m, &out);
@@ -181,7 +174,7 @@ fn an_infeasible_mission_exits_4_with_plans_reason_before_anything_starts() {
 
 #[test]
 fn a_bad_companion_endpoint_exits_2_naming_the_flag_and_the_forms() {
-    let dir = scratch("endpoint");
+    let dir = crate::common::scratch("cli-exit-endpoint");
     let m = write(&dir, "m.toml", &small());
     let key = write(&dir, "fleet.key", &"ab".repeat(32));
     for (flag, value) in [("--autopilot", "bogus"), ("--swarm", "tcpout:127.0.0.1:1")] {
@@ -213,7 +206,7 @@ fn a_bad_companion_endpoint_exits_2_naming_the_flag_and_the_forms() {
 
 #[test]
 fn a_goal_that_cannot_be_met_exits_3_and_the_report_says_the_run_was_cut_short() {
-    let dir = scratch("goal");
+    let dir = crate::common::scratch("cli-exit-goal");
     let m = write(&dir, "doomed.toml", &doomed());
     let out = dir.join("out");
     // A stale file of an earlier run: refused without --force, removed
@@ -268,7 +261,7 @@ fn a_goal_that_cannot_be_met_exits_3_and_the_report_says_the_run_was_cut_short()
 
 #[test]
 fn sigint_ends_a_run_with_130_and_a_partial_report_that_says_so() {
-    let dir = scratch("sigint");
+    let dir = crate::common::scratch("cli-exit-sigint");
     let m = write(&dir, "doomed.toml", &doomed());
     let out = dir.join("out");
     let mut child = Kill(
@@ -319,7 +312,7 @@ fn sigint_ends_a_run_with_130_and_a_partial_report_that_says_so() {
 
 #[test]
 fn out_is_refused_when_it_holds_a_runs_files_and_force_replaces_only_those() {
-    let dir = scratch("reuse");
+    let dir = crate::common::scratch("cli-exit-reuse");
     let m = write(&dir, "m.toml", &small());
     let out = dir.join("out");
     let plan = |extra: &[&str]| {
@@ -389,7 +382,7 @@ fn every_help_states_the_exit_codes_and_completions_and_man_page_are_written() {
     assert!(o.status.success());
     let script = String::from_utf8_lossy(&o.stdout);
     assert!(script.contains("_firewatch") && script.contains("--wall-limit"));
-    let page = scratch("man").join("firewatch.1");
+    let page = crate::common::scratch("cli-exit-man").join("firewatch.1");
     let o = firewatch()
         .args(["manpage", "--out"])
         .arg(&page)
@@ -405,7 +398,7 @@ fn every_help_states_the_exit_codes_and_completions_and_man_page_are_written() {
 
 #[test]
 fn a_sitl_launcher_refuses_an_infeasible_mission_with_exit_4_before_starting_anything() {
-    let dir = scratch("launcher");
+    let dir = crate::common::scratch("cli-exit-launcher");
     let m = write(&dir, "few.toml", &short_of_followers());
     // A PX4 tree whose px4 would leave a mark if it were ever started.
     let bin = dir.join("px4/build/px4_sitl_default/bin");

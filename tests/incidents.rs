@@ -8,20 +8,12 @@
 //! battery reserve and, today, the full coverage at the optimum.
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
 use std::process::Command;
 
 use firewatch::model::Mission;
 use firewatch::sim::campaign::{self, FaultPlan, Flights};
 use firewatch::sim::incident::{Defect, Defects, Draw, Incident};
 use serde_json::Value;
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("firewatch-inc-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 /// Each feature's polygons, each polygon's rings, each ring's positions.
 fn features(geojson: &str) -> Vec<Vec<Vec<Vec<Vec<f64>>>>> {
@@ -123,7 +115,7 @@ fn the_generator_draws_each_defect_kind_when_told_and_none_when_not() {
 
 #[test]
 fn every_incident_without_the_refused_defects_loads_and_flies() {
-    let dir = scratch("load");
+    let dir = crate::common::scratch("incidents-load");
     for seed in 0..16 {
         let i = Incident::generate(seed, &Defects::loadable());
         let path = i.write(&dir).unwrap();
@@ -155,7 +147,7 @@ fn every_incident_without_the_refused_defects_loads_and_flies() {
 
 #[test]
 fn a_written_incident_flies_from_its_files_as_the_campaign_flies_it() {
-    let dir = scratch("write");
+    let dir = crate::common::scratch("incidents-write");
     let o = Command::new(env!("CARGO_BIN_EXE_firewatch"))
         .args(["simulate", "--write-incident", "5"])
         .arg(&dir)

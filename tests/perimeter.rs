@@ -4,7 +4,8 @@
 //! message naming the mission line, the perimeter file, the feature and the
 //! reason, without touching what an earlier run wrote.
 
-use std::path::{Path, PathBuf};
+use crate::common;
+use std::path::Path;
 use std::process::Command;
 
 use serde_json::Value;
@@ -13,33 +14,9 @@ fn firewatch() -> Command {
     Command::new(env!("CARGO_BIN_EXE_firewatch"))
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// The incident example with its perimeter file replaced by `perimeter`
-/// (None: no perimeter file at all), in a directory of its own.
-fn incident(dir: &Path, perimeter: Option<&str>) -> PathBuf {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("mission_configs");
-    let mission = std::fs::read_to_string(root.join("incident_example.toml")).unwrap();
-    let file = dir.join("incident.toml");
-    std::fs::write(
-        &file,
-        mission.replace("incident_example.geojson", "fire.geojson"),
-    )
-    .unwrap();
-    if let Some(p) = perimeter {
-        std::fs::write(dir.join("fire.geojson"), p).unwrap();
-    }
-    file
-}
-
 #[test]
 fn the_incident_example_plans_over_its_reported_perimeter() {
-    let out = scratch("perimeter-example");
+    let out = common::scratch("perimeter-example");
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("mission_configs");
     let o = firewatch()
         .arg("plan")
@@ -144,8 +121,8 @@ fn each_bad_perimeter_stops_with_what_and_where() {
         ),
     ];
     for (name, perimeter, want) in cases {
-        let dir = scratch(&format!("perimeter-{}", name.replace(' ', "-")));
-        let mission = incident(&dir, perimeter.as_deref());
+        let dir = common::scratch(&format!("perimeter-{}", name.replace(' ', "-")));
+        let mission = common::incident_example_with(&dir, perimeter.as_deref());
         let out = dir.join("out");
         std::fs::create_dir_all(&out).unwrap();
         std::fs::write(out.join("plan.json"), "earlier").unwrap();

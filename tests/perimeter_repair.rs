@@ -12,22 +12,13 @@
 
 use crate::common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Duration;
 
 use firewatch::model::geometry::GeoOrigin;
 use firewatch::model::perimeter::{self, Perimeter, RepairKind};
 use firewatch::model::FireZone;
 use geo::Area;
-
-fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("perimeter-repair")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 const ORIGIN: GeoOrigin = GeoOrigin {
     lat: 35.05,
@@ -99,7 +90,7 @@ fn near(ours: f64, theirs: f64) -> bool {
 /// shapely's; the perimeter as read.
 fn repaired(name: &str, text: &str, origin: &GeoOrigin) -> (Perimeter, f64) {
     common::python();
-    let file = scratch(name).join(format!("{name}.geojson"));
+    let file = common::scratch(&format!("perimeter-repair-{name}")).join(format!("{name}.geojson"));
     std::fs::write(&file, text).unwrap();
     let p = perimeter::load_with_repairs(&file).unwrap();
     let deg2 = p.area.unsigned_area();
@@ -262,16 +253,8 @@ fn a_perimeter_across_the_antimeridian_keeps_its_shape() {
 
     // A mission over it: the field is derived about it, its origin a
     // longitude within 180 degrees, and the fire the same area.
-    let dir = scratch("antimeridian-mission");
-    std::fs::write(dir.join("fire.geojson"), &text).unwrap();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("mission_configs");
-    let mission = std::fs::read_to_string(root.join("incident_example.toml")).unwrap();
-    let file = dir.join("incident.toml");
-    std::fs::write(
-        &file,
-        mission.replace("incident_example.geojson", "fire.geojson"),
-    )
-    .unwrap();
+    let dir = common::scratch("perimeter-repair-antimeridian-mission");
+    let file = common::incident_example_with(&dir, Some(&text));
     let m = firewatch::model::Mission::load(&file).unwrap();
     let o = m.area.origin;
     assert!(o.lon.abs() <= 180.0 && (o.lat + 17.0).abs() < 0.1, "{o:?}");

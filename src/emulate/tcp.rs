@@ -275,6 +275,17 @@ impl LinkFaults {
             stats.lost.fetch_add(1, Ordering::Relaxed);
             return None;
         }
+        let (header, buf) = self.frame(sysid, msg)?;
+        if let Some(m) = mirror {
+            // A ground station that cannot keep up loses frames.
+            let _ = m.try_send((header, msg.clone()));
+        }
+        Some(buf)
+    }
+
+    /// `msg` from the autopilot (component 1) of `sysid`, numbered next,
+    /// as a MAVLink 2 frame.
+    fn frame(&mut self, sysid: u8, msg: &MavMessage) -> Option<(MavHeader, Vec<u8>)> {
         let header = MavHeader {
             system_id: sysid as _,
             component_id: 1,
@@ -283,11 +294,7 @@ impl LinkFaults {
         self.seq = self.seq.wrapping_add(1);
         let mut buf = Vec::with_capacity(64);
         mavlink::write_versioned_msg(&mut buf, MavlinkVersion::V2, header, msg).ok()?;
-        if let Some(m) = mirror {
-            // A ground station that cannot keep up loses frames.
-            let _ = m.try_send((header, msg.clone()));
-        }
-        Some(buf)
+        Some((header, buf))
     }
 
     /// COMMAND_ACK UNSUPPORTED for `cmd`, numbered and encoded as
@@ -312,14 +319,7 @@ impl LinkFaults {
             target_system: cmd.header.system_id as u8,
             target_component: cmd.header.component_id,
         });
-        let header = MavHeader {
-            system_id: sysid as _,
-            component_id: 1,
-            sequence: self.seq,
-        };
-        self.seq = self.seq.wrapping_add(1);
-        let mut buf = Vec::with_capacity(64);
-        mavlink::write_versioned_msg(&mut buf, MavlinkVersion::V2, header, &ack).ok()?;
+        let (_, mut buf) = self.frame(sysid, &ack)?;
         // MAVLink 2: 10 header bytes, the payload, the checksum.
         let len = *buf.get(1)? as usize;
         if buf.len() < 12 + len || len < 2 {

@@ -438,6 +438,24 @@ impl ParamRequest {
     }
 }
 
+/// A table's check against what its SITL loads and its scripts set: the
+/// defaults file loads with no unknown name, every name of `names` is a
+/// parameter, and every parameter is found under its own name of at most
+/// 16 characters (MAVLink's `param_id`). The loaded parameters, for more.
+#[cfg(test)]
+pub(crate) fn check_table<T: Table>(defaults: &str, names: &[&str]) -> Params<T> {
+    let mut p = Params::<T>::new();
+    assert_eq!(p.load_defaults(defaults), Vec::<String>::new());
+    for name in names {
+        assert!(p.find(name).is_some(), "{name}");
+    }
+    for d in T::defs() {
+        assert!(d.name.len() <= 16, "{}", d.name);
+        assert_eq!(p.find(d.name).map(|i| T::defs()[i].name), Some(d.name));
+    }
+    p
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

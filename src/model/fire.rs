@@ -95,14 +95,10 @@ impl FireZone {
         use geo::MapCoords;
         self.area.map_coords(|c| {
             let (lat, lon) = origin.to_wgs84(Vec2::new(c.x, c.y));
-            let lon = if lon > 180.0 {
-                lon - 360.0
-            } else if lon < -180.0 {
-                lon + 360.0
-            } else {
-                lon
-            };
-            Coord { x: lon, y: lat }
+            Coord {
+                x: crate::model::geometry::wrap_lon(lon),
+                y: lat,
+            }
         })
     }
 

@@ -26,6 +26,18 @@ pub struct GeoOrigin {
     pub alt_m: f64,
 }
 
+/// A longitude brought back within +-180 degrees (a perimeter across the
+/// antimeridian is read with its longitudes continued past 180).
+pub fn wrap_lon(lon: f64) -> f64 {
+    if lon > 180.0 {
+        lon - 360.0
+    } else if lon < -180.0 {
+        lon + 360.0
+    } else {
+        lon
+    }
+}
+
 impl GeoOrigin {
     /// Meridian and prime-vertical radii of curvature at the origin, metres.
     fn radii(&self) -> (f64, f64) {

@@ -143,3 +143,30 @@ pub fn tamper_keeping_crc(frame: &mut [u8], at: usize, mask: u8) {
     );
     frame[10 + len..12 + len].copy_from_slice(&crc.to_le_bytes());
 }
+
+/// A fresh, empty scratch directory `name` under the test target's
+/// temporary directory.
+pub fn scratch(name: &str) -> std::path::PathBuf {
+    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The incident example (mission_configs/incident_example.toml) written
+/// into `dir` with its perimeter file replaced by `fire.geojson` holding
+/// `perimeter` (None: no perimeter file at all); the mission's path.
+pub fn incident_example_with(dir: &std::path::Path, perimeter: Option<&str>) -> std::path::PathBuf {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("mission_configs");
+    let mission = std::fs::read_to_string(root.join("incident_example.toml")).unwrap();
+    let file = dir.join("incident.toml");
+    std::fs::write(
+        &file,
+        mission.replace("incident_example.geojson", "fire.geojson"),
+    )
+    .unwrap();
+    if let Some(p) = perimeter {
+        std::fs::write(dir.join("fire.geojson"), p).unwrap();
+    }
+    file
+}

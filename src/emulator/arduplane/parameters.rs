@@ -299,22 +299,13 @@ pub const SCRIPT_NAMES: &[&str] = &[
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::emulator::params::{kind, Params, Table};
+    use crate::emulator::params::{check_table, kind, Params};
 
     #[test]
     fn every_name_sitl_and_its_scripts_set_is_a_parameter() {
-        let mut p = Params::<Plane>::new();
-        assert_eq!(p.load_defaults(SITL_DEFAULTS), Vec::<String>::new());
-        for name in SCRIPT_NAMES {
-            assert!(p.find(name).is_some(), "{name}");
-        }
-        for (name, _) in crate::emulator::streams::SR0_PARAMS {
-            assert!(p.find(name).is_some(), "{name}");
-        }
-        for d in Plane::defs() {
-            assert!(d.name.len() <= 16, "{}", d.name);
-            assert_eq!(p.find(d.name).map(|i| Plane::defs()[i].name), Some(d.name));
-        }
+        let sr0 = crate::emulator::streams::SR0_PARAMS.map(|(name, _)| name);
+        check_table::<Plane>(SITL_DEFAULTS, SCRIPT_NAMES);
+        check_table::<Plane>(SITL_DEFAULTS, &sr0);
     }
 
     #[test]

@@ -212,17 +212,12 @@ pub const SCRIPT_NAMES: &[&str] = &[
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::emulator::params::{kind, Key, Params, Table};
+    use crate::emulator::params::{check_table, kind, Key, Params, Table};
 
     #[test]
     fn every_name_the_sitl_startup_and_scripts_set_is_a_parameter() {
-        let mut p = Params::<Px4Table>::new();
-        assert_eq!(p.load_defaults(SITL_STARTUP), Vec::<String>::new());
-        for name in SCRIPT_NAMES {
-            assert!(p.find(name).is_some(), "{name}");
-        }
+        check_table::<Px4Table>(SITL_STARTUP, SCRIPT_NAMES);
         for d in Px4Table::defs() {
-            assert!(d.name.len() <= 16, "{}", d.name);
             // PX4 has int32 and float parameters only.
             assert!(d.kind == kind::INT32 || d.kind == kind::FLOAT, "{}", d.name);
         }

@@ -95,13 +95,7 @@ impl Field {
             let sw = (lo + hi) / 2.0 - Vec2::new(size_m, size_m) / 2.0;
             let (lat, lon) = plane.to_wgs84(sw);
             // A perimeter across the antimeridian continues past 180.
-            let lon = if lon > 180.0 {
-                lon - 360.0
-            } else if lon < -180.0 {
-                lon + 360.0
-            } else {
-                lon
-            };
+            let lon = crate::model::geometry::wrap_lon(lon);
             GeoOrigin { lat, lon, alt_m }
         });
         Field {
