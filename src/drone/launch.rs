@@ -1,6 +1,13 @@
-//! The launch hold: a drone on the ground arms and climbs only while no
-//! other drone is in the air space its climb goes through, as a crew
-//! launching from one site waits for the circuit to clear.
+//! The launch hold: a drone arms and climbs only while no other drone is
+//! in the air space its climb goes through, as a crew launching from one
+//! site waits for the circuit to clear.
+//!
+//! A launch from the ground is now the clearance's
+//! ([`super::clearance`]: it is cleared only once its column and transit
+//! are clear of every other drone's reservation); the companion applies
+//! this hold only to a climb asked for again in the air, after an
+//! autopilot reset, which the adapter plans from where the vehicle is,
+//! outside the climb it was cleared for (`crate::onboard`).
 //!
 //! The bands ([`super::layers`]) and the transit band ([`super::transit`])
 //! keep drones apart once each is in its band, but a climb goes through
