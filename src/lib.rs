@@ -82,6 +82,7 @@ pub mod cli;
 pub mod clock;
 pub mod coalition;
 pub mod companion;
+pub mod cot;
 pub mod drone;
 pub mod emulate;
 pub mod emulator;

@@ -1,0 +1,705 @@
+//! The operating picture: what a ground station knows of the fleet from
+//! the frames it hears, as one value ([`Picture`]) that the Cursor on
+//! Target feed ([`super::event`]) and the live page ([`crate::serve`])
+//! both draw. [`Watch`] is fed the datagrams of the ground-station mirror
+//! (the vehicles' HEARTBEAT, GLOBAL_POSITION_INT, GPS_RAW_INT, SYS_STATUS
+//! and BATTERY_STATUS) and of the swarm (the companions' FW_STATUS, the
+//! mapping aircraft's FW_PERIMETER), as `sitl/monitor.py` reads them, and
+//! optionally the mission's plan (zones, sector points, the fire as first
+//! reported, the staging areas). Pure: time is a parameter, simulated
+//! seconds.
+
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
+
+use mavlink::dialects::ardupilotmega::MavMessage;
+use serde::Serialize;
+
+use super::plan::{Plan, Zone};
+use crate::drone::Phase;
+use crate::link::dialect::{FwRole, SwarmMessage, FW_STATUS_DATA};
+use crate::link::perimeter::Reassembler;
+use crate::link::status::phase_from;
+use crate::link::Deframer;
+use crate::model::GeoOrigin;
+
+/// Seconds without a frame after which a vehicle counts as lost (its
+/// CoT event goes stale, its sector loses its observer): the runner's
+/// own [`crate::fleet::report::STATUS_STALE_S`].
+pub const LOST_S: f64 = crate::fleet::report::STATUS_STALE_S;
+
+/// Battery percentage at or under which an airborne vehicle is near its
+/// reserve: the return reserve ([`crate::coalition::value::RETURN_RESERVE`]
+/// of a full battery) and 5 points of margin.
+pub const BATTERY_ALERT_PCT: f64 = crate::coalition::value::RETURN_RESERVE * 100.0 + 5.0;
+
+/// Seconds a perimeter update may stay incomplete (some of its chunks
+/// heard, not all) before the picture says it was not delivered.
+pub const PERIMETER_LATE_S: f64 = 10.0;
+
+/// Points of each drone's short track on the page (one a second at most).
+pub const TRACK_POINTS: usize = 60;
+
+/// Height above home under which a vehicle counts as on the ground (no
+/// separation alert, no battery alert).
+const AIRBORNE_M: f64 = 3.0;
+
+/// What kind of aircraft a vehicle's HEARTBEAT says it is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Airframe {
+    /// Fixed wing (and the VTOL types, which cruise on their wings).
+    FixedWing,
+    /// Multirotor or helicopter.
+    Rotary,
+    /// No HEARTBEAT heard yet.
+    Unknown,
+}
+
+/// A drone's duty as its FW_STATUS says.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Duty {
+    /// Leads a coalition (a successor too).
+    Leader,
+    /// Holds, or flies to, a sector.
+    Follower,
+    /// A follower without a sector.
+    Spare,
+}
+
+/// One vehicle.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Drone {
+    /// MAVLink system id.
+    pub system_id: u8,
+    /// Its airframe.
+    pub airframe: Airframe,
+    /// Duty, once its companion reported.
+    pub duty: Option<Duty>,
+    /// Coalition it leads or belongs to.
+    pub coalition: Option<usize>,
+    /// Sector within the coalition.
+    pub sector: Option<usize>,
+    /// Mission phase.
+    pub phase: Option<Phase>,
+    /// Latitude, degrees.
+    pub lat: f64,
+    /// Longitude, degrees.
+    pub lon: f64,
+    /// Height above the WGS84 ellipsoid, metres.
+    pub hae_m: f64,
+    /// Height above home, metres.
+    pub alt_rel_m: f64,
+    /// Circular (horizontal) error, metres (1 sigma).
+    pub ce_m: f64,
+    /// Linear (vertical) error, metres.
+    pub le_m: f64,
+    /// Course over ground, degrees from north.
+    pub course_deg: f64,
+    /// Ground speed, m/s.
+    pub speed_mps: f64,
+    /// Battery remaining, percent.
+    pub battery_pct: Option<f64>,
+    /// Flight time left, seconds (the companion's estimate).
+    pub battery_s: Option<f64>,
+    /// Simulated seconds since its last position.
+    pub age_s: f64,
+    /// Silent for [`LOST_S`], or its companion reported it failed.
+    pub lost: bool,
+    /// Its last positions, oldest first, (lat, lon).
+    pub track: Vec<(f64, f64)>,
+    /// Sequence number of its last position (the CoT feed sends a drone
+    /// only when this moved on).
+    pub fix: u64,
+}
+
+/// One sector point and who observes it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Sector {
+    /// Coalition.
+    pub coalition: usize,
+    /// Sector within it.
+    pub sector: usize,
+    /// Latitude, degrees.
+    pub lat: f64,
+    /// Longitude, degrees.
+    pub lon: f64,
+    /// The follower orbiting it now (fresh, phase ORBITING).
+    pub observer: Option<u8>,
+}
+
+/// Something an operator must not miss.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Alert {
+    /// What kind.
+    pub kind: AlertKind,
+    /// One line for the operator.
+    pub text: String,
+    /// The vehicle it is about, if one.
+    pub system_id: Option<u8>,
+}
+
+/// The kinds of [`Alert`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AlertKind {
+    /// A sector that had an observer has none.
+    SectorUncovered,
+    /// Two airborne vehicles closer than the mission's separation.
+    Separation,
+    /// An airborne vehicle's battery near its return reserve.
+    BatteryReserve,
+    /// A vehicle silent for [`LOST_S`], or failed.
+    VehicleLost,
+    /// A perimeter update that did not reach the fleet whole.
+    PerimeterNotDelivered,
+}
+
+/// The summary's numbers.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Summary {
+    /// Vehicles heard.
+    pub drones: usize,
+    /// Airborne and not lost.
+    pub airborne: usize,
+    /// Lost.
+    pub lost: usize,
+    /// Sectors with an observer.
+    pub covered: usize,
+    /// Sectors.
+    pub sectors: usize,
+    /// First time every sector had an observer, simulated seconds.
+    pub full_coverage_s: Option<f64>,
+    /// Closest approach of two airborne vehicles so far, metres.
+    pub closest_m: Option<f64>,
+    /// Perimeter updates received whole.
+    pub perimeter_updates: u64,
+}
+
+/// The whole picture at one instant.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Picture {
+    /// Simulated seconds of the fleet's clock.
+    pub t_s: f64,
+    /// The local frame's origin (lat, lon) the page draws in.
+    pub origin: (f64, f64),
+    /// Every vehicle heard, by system id.
+    pub drones: Vec<Drone>,
+    /// The fire perimeter: each polygon's exterior ring, (lat, lon).
+    pub perimeter: Vec<Vec<(f64, f64)>>,
+    /// Its last update number (0: as planned).
+    pub perimeter_update: u32,
+    /// Each coalition's zone.
+    pub zones: Vec<Zone>,
+    /// Each sector point.
+    pub sectors: Vec<Sector>,
+    /// Staging areas (where the vehicles took off), (lat, lon).
+    pub staging: Vec<(f64, f64)>,
+    /// Covered fraction over time, (simulated s, fraction), on every change.
+    pub coverage: Vec<(f64, f64)>,
+    /// The alerts now.
+    pub alerts: Vec<Alert>,
+    /// The numbers.
+    pub summary: Summary,
+}
+
+/// What is known of one vehicle.
+#[derive(Debug, Clone, Default)]
+struct Known {
+    mav_type: Option<u32>,
+    fix: Option<Fix>,
+    fixes: u64,
+    seen_s: f64,
+    ce_m: Option<f64>,
+    le_m: Option<f64>,
+    geoid_m: f64,
+    battery_pct: Option<f64>,
+    status: Option<FW_STATUS_DATA>,
+    track: VecDeque<(f64, f64)>,
+    track_s: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Fix {
+    lat: f64,
+    lon: f64,
+    alt_m: f64,
+    rel_m: f64,
+    vn: f64,
+    ve: f64,
+}
+
+/// Builds the [`Picture`] from what a ground station hears.
+pub struct Watch {
+    plan: Plan,
+    vehicles: Deframer<MavMessage>,
+    swarm: Deframer<SwarmMessage>,
+    known: BTreeMap<u8, Known>,
+    reassembler: Reassembler,
+    perimeter: Vec<Vec<(f64, f64)>>,
+    perimeter_update: u32,
+    /// Since when an update has been incomplete.
+    incomplete_since: Option<f64>,
+    /// A publisher's own word that an update did not go out.
+    not_delivered: Option<String>,
+    /// Sectors learned from FW_STATUS (position of the last report).
+    learned: BTreeMap<(usize, usize), (f64, f64)>,
+    /// Sectors that had an observer once.
+    held_once: BTreeSet<(usize, usize)>,
+    coverage: Vec<(f64, f64)>,
+    full_at: Option<f64>,
+    closest_m: Option<f64>,
+    now: f64,
+}
+
+impl Watch {
+    /// A watch with what the mission planned (`Plan::default()` for none).
+    pub fn new(plan: Plan) -> Watch {
+        Watch {
+            perimeter: plan.perimeter.clone(),
+            plan,
+            vehicles: Deframer::new(),
+            swarm: Deframer::new(),
+            known: BTreeMap::new(),
+            reassembler: Reassembler::new(),
+            perimeter_update: 0,
+            incomplete_since: None,
+            not_delivered: None,
+            learned: BTreeMap::new(),
+            held_once: BTreeSet::new(),
+            coverage: Vec::new(),
+            full_at: None,
+            closest_m: None,
+            now: 0.0,
+        }
+    }
+
+    /// One datagram (vehicle or swarm frames, or both) heard at simulated
+    /// time `t`. No input panics: what is not a frame is skipped.
+    pub fn feed(&mut self, datagram: &[u8], t: f64) {
+        self.now = self.now.max(t);
+        self.vehicles.push(datagram);
+        self.vehicles.finish();
+        while let Some((h, _, msg)) = self.vehicles.next() {
+            self.vehicle(h.system_id as u8, &msg, t);
+        }
+        self.swarm.push(datagram);
+        self.swarm.finish();
+        while let Some((h, _, msg)) = self.swarm.next() {
+            match msg {
+                SwarmMessage::FW_STATUS(s) => self.status(h.system_id as u8, s, t),
+                SwarmMessage::FW_PERIMETER(c) => match self.reassembler.push(h.system_id as u8, &c)
+                {
+                    Ok(Some(p)) => {
+                        self.perimeter = p
+                            .perimeter
+                            .0
+                            .iter()
+                            .map(|poly| poly.exterior().0.iter().map(|c| (c.y, c.x)).collect())
+                            .collect();
+                        self.perimeter_update = p.update;
+                        self.incomplete_since = None;
+                        self.not_delivered = None;
+                    }
+                    Ok(None) => {
+                        self.incomplete_since.get_or_insert(t);
+                    }
+                    Err(_) => {}
+                },
+                _ => {}
+            }
+        }
+    }
+
+    /// The publisher's own word that perimeter update `what` did not go
+    /// out (the runner's publish failed); cleared by the next update
+    /// received whole.
+    pub fn perimeter_not_delivered(&mut self, what: String) {
+        self.not_delivered = Some(what);
+    }
+
+    fn vehicle(&mut self, sysid: u8, msg: &MavMessage, t: f64) {
+        match msg {
+            MavMessage::HEARTBEAT(hb) => {
+                let ty = hb.mavtype as u32;
+                if is_vehicle(ty) {
+                    self.known.entry(sysid).or_default().mav_type = Some(ty);
+                }
+            }
+            MavMessage::GLOBAL_POSITION_INT(p) => {
+                if p.lat == 0 && p.lon == 0 {
+                    return;
+                }
+                let k = self.known.entry(sysid).or_default();
+                let fix = Fix {
+                    lat: p.lat as f64 / 1e7,
+                    lon: p.lon as f64 / 1e7,
+                    alt_m: p.alt as f64 / 1000.0,
+                    rel_m: p.relative_alt as f64 / 1000.0,
+                    vn: p.vx as f64 / 100.0,
+                    ve: p.vy as f64 / 100.0,
+                };
+                k.fix = Some(fix);
+                k.fixes += 1;
+                k.seen_s = t;
+                if k.track.is_empty() || t >= k.track_s + 1.0 {
+                    k.track.push_back((fix.lat, fix.lon));
+                    k.track_s = t;
+                    if k.track.len() > TRACK_POINTS {
+                        k.track.pop_front();
+                    }
+                }
+            }
+            MavMessage::GPS_RAW_INT(g) => {
+                let k = self.known.entry(sysid).or_default();
+                // The receiver's own accuracy when it gives one (mm), else
+                // the dilution of precision (x100) times a user range
+                // error of 5 m; unknown (UINT16_MAX) stays unknown.
+                k.ce_m = if g.h_acc > 0 {
+                    Some(g.h_acc as f64 / 1000.0)
+                } else if g.eph != u16::MAX {
+                    Some(g.eph as f64 / 100.0 * UERE_M)
+                } else {
+                    None
+                };
+                k.le_m = if g.v_acc > 0 {
+                    Some(g.v_acc as f64 / 1000.0)
+                } else if g.epv != u16::MAX {
+                    Some(g.epv as f64 / 100.0 * UERE_M)
+                } else {
+                    None
+                };
+                // The geoid's height above the ellipsoid, where the
+                // receiver reports both altitudes.
+                if g.alt_ellipsoid != 0 {
+                    k.geoid_m = (g.alt_ellipsoid - g.alt) as f64 / 1000.0;
+                }
+            }
+            MavMessage::SYS_STATUS(s) if s.battery_remaining >= 0 => {
+                self.known.entry(sysid).or_default().battery_pct = Some(s.battery_remaining as f64);
+            }
+            MavMessage::BATTERY_STATUS(s) if s.battery_remaining >= 0 => {
+                self.known.entry(sysid).or_default().battery_pct = Some(s.battery_remaining as f64);
+            }
+            _ => {}
+        }
+    }
+
+    fn status(&mut self, sysid: u8, s: FW_STATUS_DATA, t: f64) {
+        if sysid == 0 {
+            return;
+        }
+        let deg = |x: i32| x as f64 / 1e7;
+        if (s.sector_lat != 0 || s.sector_lon != 0) && s.coalition != 255 {
+            let at = (deg(s.sector_lat), deg(s.sector_lon));
+            match s.role {
+                FwRole::FW_ROLE_FOLLOWER if s.sector != 255 => {
+                    self.learned
+                        .insert((s.coalition as usize, s.sector as usize), at);
+                }
+                FwRole::FW_ROLE_LEADER => {
+                    if let Some(z) = self
+                        .plan
+                        .zones
+                        .iter_mut()
+                        .find(|z| z.coalition == s.coalition as usize)
+                    {
+                        (z.lat, z.lon) = at;
+                    }
+                }
+                _ => {}
+            }
+        }
+        let k = self.known.entry(sysid).or_default();
+        // A vehicle not mirrored (a real one on its own link) is placed
+        // where its companion says it is.
+        if k.fix.is_none() && (s.lat != 0 || s.lon != 0) {
+            k.seen_s = t;
+        }
+        k.status = Some(s);
+    }
+
+    fn fresh(&self, k: &Known) -> bool {
+        self.now - k.seen_s <= LOST_S
+    }
+
+    /// The picture at simulated time `t`.
+    pub fn picture(&mut self, t: f64) -> Picture {
+        self.now = self.now.max(t);
+        let origin = self.plan.origin.unwrap_or_else(|| self.first_fix());
+        let drones: Vec<Drone> = self
+            .known
+            .iter()
+            .filter_map(|(&id, k)| self.drone(id, k))
+            .collect();
+        let sectors = self.sectors(&drones);
+        for s in sectors.iter().filter(|s| s.observer.is_some()) {
+            self.held_once.insert((s.coalition, s.sector));
+        }
+        let covered = sectors.iter().filter(|s| s.observer.is_some()).count();
+        let fraction = if sectors.is_empty() {
+            0.0
+        } else {
+            covered as f64 / sectors.len() as f64
+        };
+        if self.coverage.last().is_none_or(|&(_, f)| f != fraction) {
+            self.coverage.push((self.now, fraction));
+        }
+        if fraction >= 1.0 {
+            self.full_at.get_or_insert(self.now);
+        }
+        let close = self.close_pairs(&origin, &drones);
+        for &(_, _, d) in &close {
+            self.closest_m = Some(self.closest_m.map_or(d, |c: f64| c.min(d)));
+        }
+        let mut alerts = Vec::new();
+        for s in &sectors {
+            if s.observer.is_none() && self.held_once.contains(&(s.coalition, s.sector)) {
+                alerts.push(Alert {
+                    kind: AlertKind::SectorUncovered,
+                    text: format!(
+                        "sector {} has no observer",
+                        sector_name(s.coalition, s.sector)
+                    ),
+                    system_id: None,
+                });
+            }
+        }
+        for &(a, b, d) in &close {
+            alerts.push(Alert {
+                kind: AlertKind::Separation,
+                text: format!(
+                    "{a} and {b} are {d:.1} m apart (separation {:.0} m)",
+                    self.plan.separation_m
+                ),
+                system_id: Some(a),
+            });
+        }
+        for d in &drones {
+            if d.lost {
+                let why = match d.phase {
+                    Some(Phase::Failed) => "reported failed".to_owned(),
+                    _ => format!("silent for {:.0} s", d.age_s),
+                };
+                alerts.push(Alert {
+                    kind: AlertKind::VehicleLost,
+                    text: format!("{} lost: {why}", d.system_id),
+                    system_id: Some(d.system_id),
+                });
+            } else if d.alt_rel_m > AIRBORNE_M
+                && d.battery_pct.is_some_and(|b| b <= BATTERY_ALERT_PCT)
+            {
+                alerts.push(Alert {
+                    kind: AlertKind::BatteryReserve,
+                    text: format!(
+                        "{} battery at {:.0} % (reserve {:.0} %)",
+                        d.system_id,
+                        d.battery_pct.unwrap_or_default(),
+                        crate::coalition::value::RETURN_RESERVE * 100.0
+                    ),
+                    system_id: Some(d.system_id),
+                });
+            }
+        }
+        let late = self
+            .incomplete_since
+            .filter(|&s| self.reassembler.in_progress() > 0 && self.now - s > PERIMETER_LATE_S);
+        if let Some(why) = &self.not_delivered {
+            alerts.push(Alert {
+                kind: AlertKind::PerimeterNotDelivered,
+                text: format!("perimeter not delivered: {why}"),
+                system_id: None,
+            });
+        } else if let Some(since) = late {
+            alerts.push(Alert {
+                kind: AlertKind::PerimeterNotDelivered,
+                text: format!(
+                    "perimeter update incomplete for {:.0} s: chunks lost",
+                    self.now - since
+                ),
+                system_id: None,
+            });
+        }
+        let summary = Summary {
+            drones: drones.len(),
+            airborne: drones
+                .iter()
+                .filter(|d| !d.lost && d.alt_rel_m > AIRBORNE_M)
+                .count(),
+            lost: drones.iter().filter(|d| d.lost).count(),
+            covered,
+            sectors: sectors.len(),
+            full_coverage_s: self.full_at,
+            closest_m: self.closest_m,
+            perimeter_updates: self.reassembler.counters().accepted,
+        };
+        Picture {
+            t_s: self.now,
+            origin: (origin.lat, origin.lon),
+            drones,
+            perimeter: self.perimeter.clone(),
+            perimeter_update: self.perimeter_update,
+            zones: self.plan.zones.clone(),
+            sectors,
+            staging: self.plan.staging.clone(),
+            coverage: self.coverage.clone(),
+            alerts,
+            summary,
+        }
+    }
+
+    /// Without a plan, the frame's origin is the first vehicle's position.
+    fn first_fix(&self) -> GeoOrigin {
+        self.known
+            .values()
+            .find_map(|k| k.fix)
+            .map(|f| GeoOrigin {
+                lat: f.lat,
+                lon: f.lon,
+                alt_m: f.alt_m - f.rel_m,
+            })
+            .unwrap_or(GeoOrigin {
+                lat: 0.0,
+                lon: 0.0,
+                alt_m: 0.0,
+            })
+    }
+
+    fn drone(&self, id: u8, k: &Known) -> Option<Drone> {
+        let st = k.status.as_ref();
+        let deg = |x: i32| x as f64 / 1e7;
+        let fix = k.fix.or_else(|| {
+            st.filter(|s| s.lat != 0 || s.lon != 0).map(|s| Fix {
+                lat: deg(s.lat),
+                lon: deg(s.lon),
+                alt_m: self.plan.origin.map_or(0.0, |o| o.alt_m) + s.relative_alt as f64 / 1000.0,
+                rel_m: s.relative_alt as f64 / 1000.0,
+                vn: 0.0,
+                ve: 0.0,
+            })
+        })?;
+        let phase = st.and_then(|s| phase_from(s.phase));
+        let some = |x: u8| (x != 255).then_some(x as usize);
+        let age_s = (self.now - k.seen_s).max(0.0);
+        Some(Drone {
+            system_id: id,
+            airframe: match k.mav_type {
+                Some(t) if FIXED_WING_TYPES.contains(&t) => Airframe::FixedWing,
+                Some(_) => Airframe::Rotary,
+                None => Airframe::Unknown,
+            },
+            duty: st.map(|s| match s.role {
+                FwRole::FW_ROLE_LEADER => Duty::Leader,
+                FwRole::FW_ROLE_FOLLOWER => Duty::Follower,
+                _ => Duty::Spare,
+            }),
+            coalition: st.and_then(|s| some(s.coalition)),
+            sector: st.and_then(|s| some(s.sector)),
+            phase,
+            lat: fix.lat,
+            lon: fix.lon,
+            hae_m: fix.alt_m + k.geoid_m,
+            alt_rel_m: fix.rel_m,
+            ce_m: k.ce_m.unwrap_or(UNKNOWN_ERROR_M),
+            le_m: k.le_m.unwrap_or(UNKNOWN_ERROR_M),
+            course_deg: fix.ve.atan2(fix.vn).to_degrees().rem_euclid(360.0),
+            speed_mps: fix.vn.hypot(fix.ve),
+            battery_pct: k.battery_pct,
+            battery_s: st
+                .filter(|s| s.battery_remaining != u16::MAX)
+                .map(|s| s.battery_remaining as f64),
+            age_s,
+            lost: !self.fresh(k) || phase == Some(Phase::Failed),
+            track: k.track.iter().copied().collect(),
+            fix: k.fixes,
+        })
+    }
+
+    /// The plan's sector points and those the followers reported, each
+    /// with its observer: a fresh follower orbiting it.
+    fn sectors(&self, drones: &[Drone]) -> Vec<Sector> {
+        let mut at: BTreeMap<(usize, usize), (f64, f64)> = self
+            .plan
+            .sectors
+            .iter()
+            .map(|&(k, s, lat, lon)| ((k, s), (lat, lon)))
+            .collect();
+        at.extend(self.learned.iter().map(|(&p, &x)| (p, x)));
+        at.into_iter()
+            .map(|((k, s), (lat, lon))| Sector {
+                coalition: k,
+                sector: s,
+                lat,
+                lon,
+                observer: drones
+                    .iter()
+                    .find(|d| {
+                        !d.lost
+                            && d.duty == Some(Duty::Follower)
+                            && d.phase == Some(Phase::Orbiting)
+                            && d.coalition == Some(k)
+                            && d.sector == Some(s)
+                    })
+                    .map(|d| d.system_id),
+            })
+            .collect()
+    }
+
+    /// Pairs of airborne, fresh vehicles closer than the separation:
+    /// (system, system, metres), 3D distance in the local frame.
+    fn close_pairs(&self, origin: &GeoOrigin, drones: &[Drone]) -> Vec<(u8, u8, f64)> {
+        let up: Vec<(u8, f64, f64, f64)> = drones
+            .iter()
+            .filter(|d| !d.lost && d.alt_rel_m > AIRBORNE_M)
+            .map(|d| {
+                let p = origin.to_local(d.lat, d.lon);
+                (d.system_id, p.x, p.y, d.hae_m)
+            })
+            .collect();
+        let mut out = Vec::new();
+        for (i, a) in up.iter().enumerate() {
+            for b in &up[i + 1..] {
+                let d = ((a.1 - b.1).powi(2) + (a.2 - b.2).powi(2) + (a.3 - b.3).powi(2)).sqrt();
+                if d < self.plan.separation_m {
+                    out.push((a.0, b.0, d));
+                }
+            }
+        }
+        out
+    }
+}
+
+/// A sector's name on the picture: the coalition's letter and the
+/// sector's number from 1 (`A1`, `B3`).
+pub fn sector_name(coalition: usize, sector: usize) -> String {
+    format!("{}{}", coalition_name(coalition), sector + 1)
+}
+
+/// A coalition's letter (`A` for coalition 0; past `Z`, its number).
+pub fn coalition_name(coalition: usize) -> String {
+    match u8::try_from(coalition) {
+        Ok(k) if k < 26 => char::from(b'A' + k).to_string(),
+        _ => format!("K{coalition}"),
+    }
+}
+
+/// Metres of error CoT writes for "unknown" (TAK's convention).
+pub const UNKNOWN_ERROR_M: f64 = 9_999_999.0;
+
+/// User range error that turns a dilution of precision into metres.
+const UERE_M: f64 = 5.0;
+
+/// MAV_TYPE values of fixed-wing airframes, the VTOL types among them
+/// (common.xml; the sets `sitl/monitor.py` uses).
+const FIXED_WING_TYPES: [u32; 8] = [1, 19, 20, 21, 22, 23, 24, 25];
+/// MAV_TYPE values that are no vehicle: GCS, onboard controller, gimbal,
+/// camera.
+const NOT_A_VEHICLE_TYPES: [u32; 4] = [6, 18, 26, 30];
+
+fn is_vehicle(ty: u32) -> bool {
+    ty != 0 && !NOT_A_VEHICLE_TYPES.contains(&ty)
+}
+
+#[cfg(test)]
+#[path = "picture_tests.rs"]
+mod tests;
