@@ -92,5 +92,6 @@ pub mod medium;
 pub mod model;
 pub mod onboard;
 pub mod report;
+pub mod serve;
 pub mod shutdown;
 pub mod sim;

@@ -47,6 +47,7 @@ mod interop_pymavlink_fence;
 mod interop_pymavlink_plane;
 mod live_identity;
 mod onboard;
+mod operating_picture;
 mod orphan;
 mod perimeter;
 mod perimeter_push;

@@ -5,6 +5,7 @@
 //! then renamed).
 
 mod companion;
+mod cot;
 mod emulate;
 mod endpoint;
 mod montecarlo;
@@ -66,6 +67,9 @@ enum Command {
     Companion(companion::CompanionArgs),
     /// Emulated vehicles that speak MAVLink like ArduPilot and PX4 SITL.
     Emulate(emulate::EmulateArgs),
+    /// The operating picture of a fleet flying elsewhere, from its ground
+    /// station stream: Cursor on Target to TAK, and the live page.
+    Cot(cot::CotArgs),
     /// Push a fire perimeter (GeoJSON) to a running fleet: signed
     /// FW_PERIMETER chunks on its swarm link.
     Perimeter(perimeter::PerimeterArgs),
@@ -217,6 +221,7 @@ pub fn main() -> ExitCode {
         Command::Radio(a) => radio::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Perimeter(a) => perimeter::run(a),
+        Command::Cot(a) => cot::run(a),
         Command::Completions(a) => tools::completions(a),
         Command::Manpage(a) => tools::manpage(a),
     };

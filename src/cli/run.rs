@@ -58,6 +58,8 @@ pub struct RunArgs {
     /// (as on a real fleet) instead of a task of the runner.
     #[arg(long)]
     processes: bool,
+    #[command(flatten)]
+    picture: super::cot::PictureArgs,
 }
 
 /// The wall-time limit that fits `mission` at `speedup`: its length in
@@ -99,6 +101,7 @@ pub(super) fn run_cmd(a: RunArgs) -> Result<(), CliError> {
             )));
         }
     }
+    let endpoints = a.picture.endpoints()?;
     let mut out = OutDir::claim(&a.out, a.force)?;
     // Preflight: an infeasible mission starts nothing.
     let inst = Instance::generate(&mission, mission.mission.seed);
@@ -112,6 +115,7 @@ pub(super) fn run_cmd(a: RunArgs) -> Result<(), CliError> {
     };
     drop(inst);
     let (progress_tx, progress_rx) = tokio::sync::watch::channel(RunProgress::default());
+    let (picture_tx, picture_rx) = tokio::sync::watch::channel(crate::cot::Picture::default());
     let opts = RunOptions {
         speedup,
         gcs: a.gcs.clone(),
@@ -128,15 +132,29 @@ pub(super) fn run_cmd(a: RunArgs) -> Result<(), CliError> {
             false => None,
         },
         progress: Some(progress_tx),
+        picture: a.picture.wanted().then_some(picture_tx),
     };
     out.create()?;
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
         .context("cannot start the runtime")?;
+    let outputs = match a.picture.wanted() {
+        true => match rt.block_on(super::cot::start(&a.picture, endpoints, picture_rx)) {
+            Ok(o) => Some(o),
+            Err(e) => {
+                out.abandon();
+                return Err(e);
+            }
+        },
+        false => None,
+    };
     let display = rt.spawn(show_progress(progress_rx.clone()));
     let flown = rt.block_on(run(&mission, &opts));
     display.abort();
+    if let Some(o) = outputs {
+        rt.block_on(o.finish());
+    }
     finish_progress(&progress_rx.borrow());
     let sim_s = progress_rx.borrow().sim_s;
     let (report, inst) = match flown {

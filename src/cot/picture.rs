@@ -72,6 +72,8 @@ pub enum Duty {
 pub struct Drone {
     /// MAVLink system id.
     pub system_id: u8,
+    /// Its callsign on TAK and on the page ([`super::event::callsign`]).
+    pub callsign: String,
     /// Its airframe.
     pub airframe: Airframe,
     /// Duty, once its companion reported.
@@ -448,8 +450,8 @@ impl Watch {
         if fraction >= 1.0 {
             self.full_at.get_or_insert(self.now);
         }
-        let close = self.close_pairs(&origin, &drones);
-        for &(_, _, d) in &close {
+        let (close, closest) = self.close_pairs(&origin, &drones);
+        if let Some(d) = closest {
             self.closest_m = Some(self.closest_m.map_or(d, |c: f64| c.min(d)));
         }
         let mut alerts = Vec::new();
@@ -581,8 +583,9 @@ impl Watch {
         let phase = st.and_then(|s| phase_from(s.phase));
         let some = |x: u8| (x != 255).then_some(x as usize);
         let age_s = (self.now - k.seen_s).max(0.0);
-        Some(Drone {
+        let mut d = Drone {
             system_id: id,
+            callsign: String::new(),
             airframe: match k.mav_type {
                 Some(t) if FIXED_WING_TYPES.contains(&t) => Airframe::FixedWing,
                 Some(_) => Airframe::Rotary,
@@ -612,7 +615,9 @@ impl Watch {
             lost: !self.fresh(k) || phase == Some(Phase::Failed),
             track: k.track.iter().copied().collect(),
             fix: k.fixes,
-        })
+        };
+        d.callsign = super::event::callsign(&d);
+        Some(d)
     }
 
     /// The plan's sector points and those the followers reported, each
@@ -646,8 +651,13 @@ impl Watch {
     }
 
     /// Pairs of airborne, fresh vehicles closer than the separation:
-    /// (system, system, metres), 3D distance in the local frame.
-    fn close_pairs(&self, origin: &GeoOrigin, drones: &[Drone]) -> Vec<(u8, u8, f64)> {
+    /// (system, system, metres), 3D distance in the local frame; and the
+    /// closest two of any.
+    fn close_pairs(
+        &self,
+        origin: &GeoOrigin,
+        drones: &[Drone],
+    ) -> (Vec<(u8, u8, f64)>, Option<f64>) {
         let up: Vec<(u8, f64, f64, f64)> = drones
             .iter()
             .filter(|d| !d.lost && d.alt_rel_m > AIRBORNE_M)
@@ -657,15 +667,17 @@ impl Watch {
             })
             .collect();
         let mut out = Vec::new();
+        let mut closest: Option<f64> = None;
         for (i, a) in up.iter().enumerate() {
             for b in &up[i + 1..] {
                 let d = ((a.1 - b.1).powi(2) + (a.2 - b.2).powi(2) + (a.3 - b.3).powi(2)).sqrt();
+                closest = Some(closest.map_or(d, |c| c.min(d)));
                 if d < self.plan.separation_m {
                     out.push((a.0, b.0, d));
                 }
             }
         }
-        out
+        (out, closest)
     }
 }
 

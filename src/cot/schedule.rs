@@ -65,6 +65,7 @@ mod tests {
     fn drone(id: u8, fix: u64) -> Drone {
         Drone {
             system_id: id,
+            callsign: String::new(),
             airframe: Airframe::Rotary,
             duty: None,
             coalition: None,

@@ -35,6 +35,9 @@ use crate::model::{Mission, Scenario};
 /// fault), so that a ground station sees the orbits and the loiters.
 pub const HOLD_AFTER_COVERAGE_S: f64 = 20.0;
 
+/// Wall time between two operating pictures.
+const PICTURE_EVERY: std::time::Duration = std::time::Duration::from_millis(500);
+
 /// How to fly it.
 #[derive(Debug, Clone)]
 pub struct RunOptions {
@@ -57,6 +60,11 @@ pub struct RunOptions {
     /// Where the runner publishes its progress on every tick (and once at
     /// the end), for a display.
     pub progress: Option<watch::Sender<RunProgress>>,
+    /// Where the runner publishes the operating picture (twice a second
+    /// of wall time, and once at the end) for the Cursor on Target feed
+    /// and the live page: built from the same frames a ground station
+    /// hears (the vehicles' mirror, the swarm).
+    pub picture: Option<watch::Sender<crate::cot::Picture>>,
 }
 
 /// Why the run could not happen.
@@ -286,6 +294,16 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
     let mut goal_since: Option<f64> = None;
     let end: End;
     let mut speed = super::pace::Flown::new(opts.speedup);
+    let mut picture = opts
+        .picture
+        .as_ref()
+        .map(|_| crate::cot::Watch::new(crate::cot::Plan::of(mission, &inst)));
+    let mut pictured = Instant::now();
+    let show = |picture: &mut Option<crate::cot::Watch>, now: f64| {
+        if let (Some(w), Some(tx)) = (picture.as_mut(), &opts.picture) {
+            tx.send_replace(w.picture(now));
+        }
+    };
     let publish = |tracker: &Tracker, now: f64| {
         if let Some(p) = &opts.progress {
             p.send_replace(
@@ -309,6 +327,9 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
                 }
             }
             Some(frame) = obs_rx.recv() => {
+                if let Some(w) = picture.as_mut() {
+                    w.feed(&frame, clock.now());
+                }
                 let statuses = observer.observe(&frame, clock.now());
                 // Companion processes are heard on the medium only.
                 if opts.processes.is_some() && !statuses.is_empty() {
@@ -329,6 +350,9 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
                 let n = r.map_err(io("read the vehicles' mirror"))?;
                 tlogs.write(&buf[..n], clock.now()).map_err(io("write a tlog"))?;
                 separation.feed(&buf[..n], clock.now());
+                if let Some(w) = picture.as_mut() {
+                    w.feed(&buf[..n], clock.now());
+                }
                 if let Some(to) = gcs {
                     let _ = relay.try_send_to(&buf[..n], to);
                 }
@@ -348,10 +372,19 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
                                     .map_err(io("send a perimeter update"))?;
                             }
                         }
-                        Err(e) => tracing::warn!(error = %e, t = now, "perimeter update not published"),
+                        Err(e) => {
+                            tracing::warn!(error = %e, t = now, "perimeter update not published");
+                            if let Some(w) = picture.as_mut() {
+                                w.perimeter_not_delivered(format!("the update at {now:.0} s was not published: {e}"));
+                            }
+                        }
                     }
                 }
                 publish(&tracker, now);
+                if pictured.elapsed() >= PICTURE_EVERY {
+                    pictured = Instant::now();
+                    show(&mut picture, now);
+                }
                 // The goal covered now, for a while, past the last injected
                 // fault, every coalition's leader on station for at least
                 // a lap, and the watch (if any) over.
@@ -382,6 +415,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
         }
     }
     publish(&tracker, clock.now());
+    show(&mut picture, clock.now());
     speed.sample(wall.elapsed().as_secs_f64(), clock.now());
     let _ = stop_tx.send(true);
     let _ = pacer.await;
