@@ -277,3 +277,148 @@ fn check_feed(name: &str, feed: &Value, report: &Value, gap_sector: &str) {
         }
     }
 }
+
+/// A MAVLink 2 frame of `msg` from `sysid`, component `compid`.
+fn frame<M: mavlink::Message>(sysid: u8, compid: u8, msg: &M) -> Vec<u8> {
+    let mut b = Vec::new();
+    let h = mavlink::MavHeader {
+        system_id: sysid.into(),
+        component_id: compid,
+        sequence: 0,
+    };
+    mavlink::write_v2_msg(&mut b, h, msg).unwrap();
+    b
+}
+
+#[test]
+fn firewatch_cot_turns_a_ground_station_stream_into_cot_and_refuses_bad_endpoints() {
+    use firewatch::link::dialect::{FwPhase, FwRole, SwarmMessage, FW_STATUS_DATA};
+    use mavlink::dialects::ardupilotmega as apm;
+
+    // Bad input: exit 2, naming the flag and the forms.
+    for args in [
+        vec![
+            "--gcs",
+            "udpin:127.0.0.1:0",
+            "--cot",
+            "udpout:127.0.0.1:6969",
+        ],
+        vec![
+            "--gcs",
+            "udpin:127.0.0.1:0",
+            "--cot",
+            "udp:127.0.0.1:6969?tls=1",
+        ],
+        vec![
+            "--gcs",
+            "udpout:127.0.0.1:14550",
+            "--cot",
+            "udp:127.0.0.1:6969",
+        ],
+        vec!["--gcs", "udpin:127.0.0.1:0"],
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_firewatch"))
+            .arg("cot")
+            .args(&args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("--cot") || err.contains("--gcs"),
+            "{args:?}: {err}"
+        );
+    }
+
+    // A TAK client on loopback, and the command between it and a stream.
+    let tak = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    tak.set_read_timeout(Some(Duration::from_millis(500)))
+        .unwrap();
+    let gcs = free_udp_port();
+    let mut cot = Kill(
+        Command::new(env!("CARGO_BIN_EXE_firewatch"))
+            .arg("cot")
+            .args(["--gcs", &format!("udpin:127.0.0.1:{gcs}")])
+            .args([
+                "--cot",
+                &format!("udp:{}?proto=1", tak.local_addr().unwrap()),
+            ])
+            .args(["--duration", "60"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let stream = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let mut datagram = frame(
+        7,
+        1,
+        &apm::MavMessage::HEARTBEAT(apm::HEARTBEAT_DATA {
+            mavtype: apm::MavType::MAV_TYPE_HEXAROTOR,
+            ..Default::default()
+        }),
+    );
+    datagram.extend(frame(
+        7,
+        1,
+        &apm::MavMessage::GLOBAL_POSITION_INT(apm::GLOBAL_POSITION_INT_DATA {
+            lat: 351_100_000,
+            lon: -1_117_400_000,
+            alt: 2_160_000,
+            relative_alt: 60_000,
+            ..Default::default()
+        }),
+    ));
+    datagram.extend(frame(
+        7,
+        191,
+        &SwarmMessage::FW_STATUS(FW_STATUS_DATA {
+            role: FwRole::FW_ROLE_FOLLOWER,
+            phase: FwPhase::FW_PHASE_ORBITING,
+            coalition: 1,
+            sector: 2,
+            sector_lat: 351_100_000,
+            sector_lon: -1_117_400_000,
+            ..Default::default()
+        }),
+    ));
+    // Until the drone's event and its sector's come back (the command may
+    // not listen yet when the first datagrams go out).
+    let start = Instant::now();
+    let (mut drone, mut sector) = (None, None);
+    let mut buf = [0u8; 65_536];
+    while drone.is_none() || sector.is_none() {
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "no CoT from firewatch cot: {}",
+            {
+                let _ = cot.0.kill();
+                read_all(&mut cot.0.stderr)
+            }
+        );
+        stream.send_to(&datagram, ("127.0.0.1", gcs)).unwrap();
+        let Ok(n) = tak.recv(&mut buf) else {
+            continue;
+        };
+        let got = buf[..n].to_vec();
+        assert_eq!(
+            &got[..3],
+            &[0xbf, 0x01, 0xbf],
+            "a TAK Protocol v1 mesh datagram"
+        );
+        let text = String::from_utf8_lossy(&got).into_owned();
+        if text.contains("firewatch.uav.7") {
+            drone = Some(text);
+        } else if text.contains("firewatch.sector.1.2") {
+            sector = Some(text);
+        }
+    }
+    let drone = drone.unwrap();
+    assert!(drone.contains("a-f-A-M-H-Q"), "{drone}");
+    assert!(drone.contains("OBS-B3 (7)"), "{drone}");
+    let sector = sector.unwrap();
+    assert!(
+        sector.contains("b-m-p-s-m") && sector.contains("observed by 7"),
+        "{sector}"
+    );
+}

@@ -36,8 +36,9 @@ pub const BATTERY_ALERT_PCT: f64 = crate::coalition::value::RETURN_RESERVE * 100
 /// heard, not all) before the picture says it was not delivered.
 pub const PERIMETER_LATE_S: f64 = 10.0;
 
-/// Points of each drone's short track on the page (one a second at most).
-pub const TRACK_POINTS: usize = 60;
+/// Points of each drone's short track on the page (one every
+/// [`TRACK_EVERY_S`] at most).
+pub const TRACK_POINTS: usize = 30;
 
 /// Height above home under which a vehicle counts as on the ground (no
 /// separation alert, no battery alert).
@@ -344,8 +345,9 @@ impl Watch {
                 k.fix = Some(fix);
                 k.fixes += 1;
                 k.seen_s = t;
-                if k.track.is_empty() || t >= k.track_s + 1.0 {
-                    k.track.push_back((fix.lat, fix.lon));
+                if k.track.is_empty() || t >= k.track_s + TRACK_EVERY_S {
+                    k.track
+                        .push_back((round(fix.lat, 1e6), round(fix.lon, 1e6)));
                     k.track_s = t;
                     if k.track.len() > TRACK_POINTS {
                         k.track.pop_front();
@@ -599,14 +601,14 @@ impl Watch {
             coalition: st.and_then(|s| some(s.coalition)),
             sector: st.and_then(|s| some(s.sector)),
             phase,
-            lat: fix.lat,
-            lon: fix.lon,
-            hae_m: fix.alt_m + k.geoid_m,
-            alt_rel_m: fix.rel_m,
+            lat: round(fix.lat, 1e7),
+            lon: round(fix.lon, 1e7),
+            hae_m: round(fix.alt_m + k.geoid_m, 1e3),
+            alt_rel_m: round(fix.rel_m, 1e3),
             ce_m: k.ce_m.unwrap_or(UNKNOWN_ERROR_M),
             le_m: k.le_m.unwrap_or(UNKNOWN_ERROR_M),
-            course_deg: fix.ve.atan2(fix.vn).to_degrees().rem_euclid(360.0),
-            speed_mps: fix.vn.hypot(fix.ve),
+            course_deg: round(fix.ve.atan2(fix.vn).to_degrees().rem_euclid(360.0), 1e2),
+            speed_mps: round(fix.vn.hypot(fix.ve), 1e2),
             battery_pct: k.battery_pct,
             battery_s: st
                 .filter(|s| s.battery_remaining != u16::MAX)
@@ -693,6 +695,15 @@ pub fn coalition_name(coalition: usize) -> String {
         Ok(k) if k < 26 => char::from(b'A' + k).to_string(),
         _ => format!("K{coalition}"),
     }
+}
+
+/// Simulated seconds between two points of a drone's short track.
+pub const TRACK_EVERY_S: f64 = 2.0;
+
+/// `x` to the nearest `1 / per` (the degE7 and millimetres the frames
+/// carry, no more digits than that in the page's JSON).
+fn round(x: f64, per: f64) -> f64 {
+    (x * per).round() / per
 }
 
 /// Metres of error CoT writes for "unknown" (TAK's convention).

@@ -55,15 +55,22 @@ impl Default for Plan {
     }
 }
 
+/// Degrees to the degE7 the frames carry.
+fn e7((lat, lon): (f64, f64)) -> (f64, f64) {
+    let r = |x: f64| (x * 1e7).round() / 1e7;
+    (r(lat), r(lon))
+}
+
 impl Plan {
     /// The plan of `mission` placed as `inst`.
     pub fn of(mission: &Mission, inst: &Instance) -> Plan {
         let origin = inst.scenario.origin;
+        let wgs84 = |p| e7(origin.to_wgs84(p));
         let zones = inst
             .coalitions
             .iter()
             .map(|c| {
-                let (lat, lon) = origin.to_wgs84(c.centre);
+                let (lat, lon) = wgs84(c.centre);
                 Zone {
                     coalition: c.id,
                     lat,
@@ -76,7 +83,7 @@ impl Plan {
             .places()
             .iter()
             .map(|p| {
-                let (lat, lon) = origin.to_wgs84(p.pos);
+                let (lat, lon) = wgs84(p.pos);
                 (p.coalition, p.sector, lat, lon)
             })
             .collect();
@@ -86,13 +93,9 @@ impl Plan {
             .to_perimeter(&origin)
             .0
             .iter()
-            .map(|poly| poly.exterior().0.iter().map(|c| (c.y, c.x)).collect())
+            .map(|poly| poly.exterior().0.iter().map(|c| e7((c.y, c.x))).collect())
             .collect();
-        let mut staging: Vec<(f64, f64)> = inst
-            .followers()
-            .iter()
-            .map(|f| origin.to_wgs84(f.pos))
-            .collect();
+        let mut staging: Vec<(f64, f64)> = inst.followers().iter().map(|f| wgs84(f.pos)).collect();
         staging.push((origin.lat, origin.lon));
         Plan {
             origin: Some(origin),
