@@ -330,6 +330,27 @@ fn firewatch_cot_turns_a_ground_station_stream_into_cot_and_refuses_bad_endpoint
         );
     }
 
+    // `run` checks its endpoints before anything starts.
+    let out = common::scratch("operating-picture-bad").join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_firewatch"))
+        .arg("run")
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/mission_configs/paper_fig3.toml"
+        ))
+        .arg("--out")
+        .arg(&out)
+        .args(["--cot", "udp:127.0.0.1"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--cot udp:127.0.0.1: no port") && err.contains("tcp:HOST:PORT"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing written");
+
     // A TAK client on loopback, and the command between it and a stream.
     let tak = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
     tak.set_read_timeout(Some(Duration::from_millis(500)))

@@ -172,7 +172,11 @@ pub fn drone(d: &Drone, now_ms: u64) -> Event {
         ce: d.ce_m,
         le: d.le_m,
         detail: Detail {
-            callsign: Some(callsign(d)),
+            callsign: Some(if d.callsign.is_empty() {
+                callsign(d)
+            } else {
+                d.callsign.clone()
+            }),
             track: Some((d.speed_mps, d.course_deg)),
             battery: d.battery_pct.map(|b| b.clamp(0.0, 100.0).round() as u32),
             xml,

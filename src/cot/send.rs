@@ -217,3 +217,74 @@ pub async fn feed(
     }
     stats
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cot::picture::{Airframe, Drone};
+    use tokio::io::AsyncReadExt;
+
+    fn picture() -> Picture {
+        Picture {
+            drones: vec![Drone {
+                system_id: 4,
+                callsign: "OBS-A1 (4)".into(),
+                airframe: Airframe::Rotary,
+                duty: None,
+                coalition: None,
+                sector: None,
+                phase: None,
+                lat: 35.1,
+                lon: -111.7,
+                hae_m: 2160.0,
+                alt_rel_m: 60.0,
+                ce_m: 6.0,
+                le_m: 10.0,
+                course_deg: 90.0,
+                speed_mps: 3.0,
+                battery_pct: Some(70.0),
+                battery_s: None,
+                age_s: 0.0,
+                lost: false,
+                track: Vec::new(),
+                fix: 1,
+            }],
+            ..Picture::default()
+        }
+    }
+
+    #[tokio::test]
+    async fn a_tcp_server_gets_xml_events_back_to_back_and_a_udp_mesh_gets_protobuf() {
+        let server = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+        let mesh = UdpSocket::bind("127.0.0.1:0").await.unwrap();
+        let endpoints: Vec<Endpoint> = [
+            format!("tcp:{}", server.local_addr().unwrap()),
+            format!("udp:{}?proto=1", mesh.local_addr().unwrap()),
+        ]
+        .iter()
+        .map(|e| e.parse().unwrap())
+        .collect();
+        let sinks = open(&endpoints).await.unwrap();
+        let (_tx, rx) = watch::channel(picture());
+        let (stop_tx, stop_rx) = watch::channel(false);
+        let feed = tokio::spawn(feed(sinks, rx, stop_rx));
+        let (mut conn, _) = server.accept().await.unwrap();
+        let mut got = Vec::new();
+        let mut buf = [0u8; 4096];
+        while !String::from_utf8_lossy(&got).contains("</event>") {
+            let n = conn.read(&mut buf).await.unwrap();
+            assert!(n > 0, "the feed closed the connection");
+            got.extend_from_slice(&buf[..n]);
+        }
+        let text = String::from_utf8(got).unwrap();
+        assert!(text.starts_with("<?xml"), "{text}");
+        assert!(text.contains("uid=\"firewatch.uav.4\""), "{text}");
+        let n = mesh.recv(&mut buf).await.unwrap();
+        assert_eq!(&buf[..3], &[0xbf, 0x01, 0xbf]);
+        assert!(String::from_utf8_lossy(&buf[..n]).contains("OBS-A1 (4)"));
+        stop_tx.send(true).unwrap();
+        let stats = feed.await.unwrap();
+        // One drone to two endpoints; nothing dropped.
+        assert_eq!((stats.events, stats.dropped), (2, 0));
+    }
+}
