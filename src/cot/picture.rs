@@ -376,7 +376,7 @@ impl Watch {
                 // The geoid's height above the ellipsoid, where the
                 // receiver reports both altitudes.
                 if g.alt_ellipsoid != 0 {
-                    k.geoid_m = (g.alt_ellipsoid - g.alt) as f64 / 1000.0;
+                    k.geoid_m = (i64::from(g.alt_ellipsoid) - i64::from(g.alt)) as f64 / 1000.0;
                 }
             }
             MavMessage::SYS_STATUS(s) if s.battery_remaining >= 0 => {

@@ -146,3 +146,81 @@ fn garbage_is_skipped_and_a_perimeter_refusal_is_alerted() {
     assert_eq!(p.alerts.len(), 1);
     assert_eq!(p.alerts[0].kind, AlertKind::PerimeterNotDelivered);
 }
+
+#[test]
+fn a_perimeter_update_heard_whole_replaces_the_planned_fire() {
+    use geo::{polygon, MultiPolygon};
+    let fire = MultiPolygon::new(vec![polygon![
+        (x: -111.70, y: 35.10),
+        (x: -111.60, y: 35.10),
+        (x: -111.60, y: 35.20),
+        (x: -111.70, y: 35.20),
+    ]]);
+    let mut w = Watch::new(Plan::default());
+    for c in crate::link::perimeter::to_chunks(3, &fire).unwrap() {
+        w.feed(&bytes(255, 190, &SwarmMessage::FW_PERIMETER(c)), 30.0);
+    }
+    let p = w.picture(30.0);
+    assert_eq!(p.perimeter_update, 3);
+    assert_eq!(p.summary.perimeter_updates, 1);
+    assert_eq!(p.perimeter.len(), 1);
+    // Closed ring of the four corners, (lat, lon).
+    assert_eq!(p.perimeter[0].len(), 5);
+    assert!(
+        p.perimeter[0].contains(&(35.2, -111.6)),
+        "{:?}",
+        p.perimeter
+    );
+    assert!(p.alerts.is_empty(), "{:?}", p.alerts);
+}
+
+#[test]
+fn extreme_values_from_a_peer_make_a_picture_and_events_without_a_panic() {
+    let mut w = Watch::new(Plan::default());
+    let mut d = bytes(
+        9,
+        1,
+        &MavMessage::GPS_RAW_INT(apm::GPS_RAW_INT_DATA {
+            alt: i32::MIN,
+            alt_ellipsoid: i32::MAX,
+            eph: u16::MAX - 1,
+            ..Default::default()
+        }),
+    );
+    d.extend(bytes(
+        9,
+        1,
+        &MavMessage::GLOBAL_POSITION_INT(apm::GLOBAL_POSITION_INT_DATA {
+            lat: i32::MAX,
+            lon: i32::MIN,
+            alt: i32::MAX,
+            relative_alt: i32::MIN,
+            vx: i16::MIN,
+            vy: i16::MAX,
+            ..Default::default()
+        }),
+    ));
+    d.extend(bytes(
+        9,
+        191,
+        &SwarmMessage::FW_STATUS(FW_STATUS_DATA {
+            role: FwRole::FW_ROLE_FOLLOWER,
+            coalition: 254,
+            sector: 254,
+            sector_lat: i32::MIN,
+            sector_lon: i32::MAX,
+            ..Default::default()
+        }),
+    ));
+    w.feed(&d, f64::MAX);
+    w.feed(&d[..d.len() / 2], -1.0);
+    let p = w.picture(f64::MAX);
+    assert_eq!(p.drones.len(), 1);
+    for e in crate::cot::event::shapes(&p, u64::MAX / 2)
+        .into_iter()
+        .chain(p.drones.iter().map(|d| crate::cot::event::drone(d, 0)))
+    {
+        assert!(crate::cot::xml::encode(&e).ends_with("</event>"));
+        assert!(crate::cot::proto::mesh(&e).len() > 3);
+    }
+}
