@@ -182,7 +182,8 @@ pub struct Summary {
 /// The whole picture at one instant.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct Picture {
-    /// Simulated seconds of the fleet's clock.
+    /// Seconds of the watch's clock: the fleet's simulated time in
+    /// `firewatch run`, wall seconds since it started in `firewatch cot`.
     pub t_s: f64,
     /// The local frame's origin (lat, lon) the page draws in.
     pub origin: (f64, f64),
