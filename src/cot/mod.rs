@@ -1,5 +1,5 @@
 //! The common operating picture: the fleet, its sectors and the fire as
-//! fire crews see them. [`picture`] builds one [`picture::Picture`] from
+//! fire crews see them. [`watch`] builds one [`picture::Picture`] from
 //! what a ground station hears (and what the mission planned,
 //! [`plan`]); [`event`] turns it into Cursor on Target events, written
 //! as CoT XML ([`xml`]) or TAK Protocol v1 ([`proto`]) at the rates of
@@ -14,8 +14,10 @@ pub mod plan;
 pub mod proto;
 pub mod schedule;
 pub mod send;
+pub mod watch;
 pub mod xml;
 
 pub use endpoint::Endpoint;
-pub use picture::{Picture, Watch};
+pub use picture::Picture;
 pub use plan::Plan;
+pub use watch::Watch;
