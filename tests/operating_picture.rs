@@ -443,3 +443,111 @@ fn firewatch_cot_turns_a_ground_station_stream_into_cot_and_refuses_bad_endpoint
         "{sector}"
     );
 }
+
+#[test]
+fn firewatch_cot_hears_the_swarm_through_a_hub_and_places_a_drone_its_companion_reports() {
+    use firewatch::link::dialect::{FwPhase, FwRole, SwarmMessage, FW_STATUS_DATA};
+
+    let py = common::python();
+    // sitl/swarm_hub.py passes every datagram to every peer it heard.
+    let hub_port = free_udp_port();
+    let mut hub = Kill(
+        Command::new(&py)
+            .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("sitl/swarm_hub.py"))
+            .args(["--listen", &format!("127.0.0.1:{hub_port}")])
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start sitl/swarm_hub.py"),
+    );
+    let mut line = String::new();
+    BufReader::new(hub.0.stderr.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    assert!(line.starts_with("swarm hub on"), "{line}");
+
+    let tak = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    tak.set_read_timeout(Some(Duration::from_millis(500)))
+        .unwrap();
+    let mut cot = Kill(
+        Command::new(env!("CARGO_BIN_EXE_firewatch"))
+            .arg("cot")
+            .args(["--gcs", &format!("udpin:127.0.0.1:{}", free_udp_port())])
+            .args(["--swarm", &format!("udpout:127.0.0.1:{hub_port}")])
+            .args(["--cot", &format!("udp:{}", tak.local_addr().unwrap())])
+            .args(["--duration", "60"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    // A companion on the hub whose vehicle nobody mirrors: the picture
+    // places it where its FW_STATUS says it is.
+    let companion = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let start = Instant::now();
+    let mut buf = [0u8; 65_536];
+    let mut n_status = 0u32;
+    let event = loop {
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "no CoT through the hub: {}",
+            {
+                let _ = cot.0.kill();
+                read_all(&mut cot.0.stderr)
+            }
+        );
+        n_status += 1;
+        let status = frame(
+            12,
+            191,
+            &SwarmMessage::FW_STATUS(FW_STATUS_DATA {
+                role: FwRole::FW_ROLE_LEADER,
+                phase: FwPhase::FW_PHASE_LOITERING,
+                coalition: 0,
+                sector: 255,
+                // A little further north each time: a new position.
+                lat: 351_000_000 + n_status as i32,
+                lon: -1_117_000_000,
+                relative_alt: 120_000,
+                ..Default::default()
+            }),
+        );
+        companion.send_to(&status, ("127.0.0.1", hub_port)).unwrap();
+        let Ok(n) = tak.recv(&mut buf) else {
+            continue;
+        };
+        let text = String::from_utf8_lossy(&buf[..n]).into_owned();
+        if text.contains("firewatch.uav.12") {
+            break text;
+        }
+    };
+    assert!(event.starts_with("<?xml"), "{event}");
+    assert!(event.contains("LEAD-A (12)"), "{event}");
+    assert!(event.contains("lat=\"35.10000"), "{event}");
+    // Its companion goes on reporting: so do its events.
+    let mut more = 0;
+    let until = Instant::now() + Duration::from_secs(20);
+    while more < 2 && Instant::now() < until {
+        n_status += 1;
+        let status = frame(
+            12,
+            191,
+            &SwarmMessage::FW_STATUS(FW_STATUS_DATA {
+                role: FwRole::FW_ROLE_LEADER,
+                phase: FwPhase::FW_PHASE_LOITERING,
+                coalition: 0,
+                sector: 255,
+                lat: 351_000_000 + n_status as i32,
+                lon: -1_117_000_000,
+                relative_alt: 120_000,
+                ..Default::default()
+            }),
+        );
+        companion.send_to(&status, ("127.0.0.1", hub_port)).unwrap();
+        if let Ok(n) = tak.recv(&mut buf) {
+            if String::from_utf8_lossy(&buf[..n]).contains("firewatch.uav.12") {
+                more += 1;
+            }
+        }
+    }
+    assert_eq!(more, 2, "one event, then no more");
+}

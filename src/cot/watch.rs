@@ -257,6 +257,7 @@ impl Watch {
         // where its companion says it is.
         if k.fix.is_none() && (s.lat != 0 || s.lon != 0) {
             k.seen_s = t;
+            k.fixes += 1;
         }
         k.status = Some(s);
     }
