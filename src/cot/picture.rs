@@ -72,7 +72,7 @@ pub struct Drone {
     pub battery_s: Option<f64>,
     /// Simulated seconds since its last position.
     pub age_s: f64,
-    /// Silent for [`LOST_S`], or its companion reported it failed.
+    /// Silent for [`super::watch::LOST_S`], or its companion reported it failed.
     pub lost: bool,
     /// Its last positions, oldest first, (lat, lon).
     pub track: Vec<(f64, f64)>,
@@ -117,7 +117,7 @@ pub enum AlertKind {
     Separation,
     /// An airborne vehicle's battery near its return reserve.
     BatteryReserve,
-    /// A vehicle silent for [`LOST_S`], or failed.
+    /// A vehicle silent for [`super::watch::LOST_S`], or failed.
     VehicleLost,
     /// A perimeter update that did not reach the fleet whole.
     PerimeterNotDelivered,
