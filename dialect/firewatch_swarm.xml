@@ -214,5 +214,13 @@
       <field type="uint8_t" name="ring">Index of the ring in its polygon: 0 the exterior, 1 and up the holes (unburnt islands).</field>
       <field type="uint8_t" name="vertex_count">Valid vertices in this chunk: 1 to 30.</field>
     </message>
+    <message id="44011" name="FW_PERIMETER_ACK">
+      <description>A drone's answer to a perimeter publisher (docs/companion.md, "The operator's channel"): which update it holds and, while an update is in progress, which of its chunks it has, so that the publisher resends only what is missing. Sent once when the drone applies an update, then at most every 2 s while chunks of the publisher's keep arriving (of an update in progress, or of one it already holds or has passed). Entries of chunks past the update's chunk count are 0, so an acknowledgement of an update held is 10 bytes of payload.</description>
+      <field type="uint32_t" name="update">The update this answers: the update of the chunks heard from the publisher.</field>
+      <field type="uint32_t" name="held">The highest update the drone has applied (from any publisher); 0 for none. At or above `update`: the drone holds it (or a newer one).</field>
+      <field type="uint8_t" name="target_system">The publisher's system id.</field>
+      <field type="uint8_t" name="target_component">The publisher's component id: 190 (MAV_COMP_ID_MISSIONPLANNER).</field>
+      <field type="uint8_t[32]" name="chunks">Bit k % 8 of byte k / 8 set: chunk k of `update` is held. All 0 when the update is held whole (`held` at or above `update`) or none of it arrived.</field>
+    </message>
   </messages>
 </mavlink>

@@ -49,6 +49,7 @@ mod live_identity;
 mod onboard;
 mod orphan;
 mod perimeter;
+mod perimeter_delivery;
 mod perimeter_push;
 mod perimeter_repair;
 mod progress;

@@ -1,6 +1,8 @@
 //! `firewatch perimeter` over a real UDP socket on loopback: the operator's
 //! signed FW_PERIMETER chunks reach a drone's swarm endpoint, which hands
-//! over the file's perimeter vertex for vertex (to degE7); unsigned,
+//! over the file's perimeter vertex for vertex (to degE7) and says so
+//! (FW_PERIMETER_ACK), and the command exits 0 naming it; with a wrong key
+//! nobody holds it and the command exits 5; unsigned,
 //! tampered, older and malformed chunks are dropped and counted. A missing
 //! or malformed GeoJSON stops the command with exit code 2, naming it.
 
@@ -70,7 +72,9 @@ fn endpoint() -> SwarmEndpoint {
 fn perimeters(got: Vec<SwarmIn>) -> Vec<(u32, MultiPolygon<f64>)> {
     got.into_iter()
         .filter_map(|i| match i {
-            SwarmIn::Perimeter { update, perimeter } => Some((update, perimeter)),
+            SwarmIn::Perimeter {
+                update, perimeter, ..
+            } => Some((update, perimeter)),
             _ => None,
         })
         .collect()
@@ -94,23 +98,86 @@ fn signed(signer: &mut Signer, chunks: &[FW_PERIMETER_DATA]) -> Vec<Vec<u8>> {
         .collect()
 }
 
+/// Run `cmd` (a `firewatch perimeter` pushing to `fleet`) while `drone`,
+/// behind `fleet`, answers as a drone does: its FW_STATUS (signed with
+/// `key`) every 100 ms to where the chunks come from, and the endpoint's
+/// FW_PERIMETER_ACKs. The command's output and every datagram it sent.
+fn answered(
+    mut cmd: Command,
+    fleet: &UdpSocket,
+    drone: &mut SwarmEndpoint,
+    key: [u8; 32],
+) -> (std::process::Output, Vec<Vec<u8>>) {
+    let mut child = cmd
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    fleet
+        .set_read_timeout(Some(Duration::from_millis(20)))
+        .unwrap();
+    let mut status = Signer::new(Key::new(key), 8);
+    let mut sender = None;
+    let mut got = Vec::new();
+    let mut buf = [0u8; 2048];
+    let mut next_status = std::time::Instant::now();
+    let mut seq = 0u8;
+    while child.try_wait().unwrap().is_none() {
+        if let Ok((n, from)) = fleet.recv_from(&mut buf) {
+            sender = Some(from);
+            got.push(buf[..n].to_vec());
+            drone.receive(&buf[..n], now());
+        }
+        let Some(to) = sender else { continue };
+        if std::time::Instant::now() >= next_status {
+            next_status += Duration::from_millis(100);
+            let h = MavHeader {
+                system_id: 8,
+                component_id: 191,
+                sequence: seq,
+            };
+            seq = seq.wrapping_add(1);
+            let f = status
+                .sign(h, &SwarmMessage::FW_STATUS(Default::default()), now())
+                .unwrap();
+            let _ = fleet.send_to(&f, to);
+        }
+        drone.poll_acks(now());
+        while let Some(d) = drone.poll_datagram() {
+            let _ = fleet.send_to(&d, to);
+        }
+    }
+    (child.wait_with_output().unwrap(), got)
+}
+
+fn push(fleet: &UdpSocket, key: &Path, deadline_s: &str) -> Command {
+    let mut c = firewatch();
+    c.arg("perimeter")
+        .arg("--swarm")
+        .arg(fleet.local_addr().unwrap().to_string())
+        .arg("--key")
+        .arg(key)
+        .args([
+            "--update",
+            "1000",
+            "--speedup",
+            "10",
+            "--deadline",
+            deadline_s,
+        ])
+        .arg(example());
+    c
+}
+
 #[test]
 fn a_pushed_perimeter_reaches_the_fleet_and_bad_chunks_are_counted() {
     let dir = scratch("perimeter-push");
     let key = key_file(&dir);
     let fleet = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let mut drone = endpoint();
+    let (out, datagrams) = answered(push(&fleet, &key, "60"), &fleet, &mut drone, KEY);
     fleet
         .set_read_timeout(Some(Duration::from_secs(10)))
-        .unwrap();
-    let out = firewatch()
-        .arg("perimeter")
-        .arg("--swarm")
-        .arg(fleet.local_addr().unwrap().to_string())
-        .arg("--key")
-        .arg(&key)
-        .args(["--update", "1000"])
-        .arg(example())
-        .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
@@ -123,14 +190,14 @@ fn a_pushed_perimeter_reaches_the_fleet_and_bad_chunks_are_counted() {
         stdout.contains("perimeter update 1000: 3 chunks, 50 vertices in 2 polygons"),
         "{stdout}"
     );
-    let mut buf = [0u8; 2048];
-    let datagrams: Vec<Vec<u8>> = (0..3)
-        .map(|_| {
-            let (n, _) = fleet.recv_from(&mut buf).expect("a chunk arrives");
-            buf[..n].to_vec()
-        })
-        .collect();
+    assert!(
+        stdout.contains("perimeter update 1000: held by all 1 live drones"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("  held by: 8\n"), "{stdout}");
+    assert_eq!(datagrams.len(), 3, "one round: nothing resent");
 
+    // The chunks again, into a fresh drone.
     let mut drone = endpoint();
     let mut got = Vec::new();
     for d in &datagrams {
@@ -182,6 +249,7 @@ fn a_pushed_perimeter_reaches_the_fleet_and_bad_chunks_are_counted() {
     for d in &sent {
         fleet.send_to(d, fleet.local_addr().unwrap()).unwrap();
     }
+    let mut buf = [0u8; 2048];
     for _ in &sent {
         let (n, _) = fleet.recv_from(&mut buf).unwrap();
         let items = drone.receive(&buf[..n], now());
@@ -247,5 +315,27 @@ fn a_missing_or_malformed_perimeter_exits_2_naming_it() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--key"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_push_with_the_wrong_key_exits_5_saying_nobody_holds_it() {
+    let dir = scratch("perimeter-push-wrong-key");
+    let wrong = dir.join("wrong.key");
+    std::fs::write(&wrong, format!("{}\n", Key::new([9; 32]).to_hex())).unwrap();
+    let fleet = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let mut drone = endpoint();
+    let (out, datagrams) = answered(push(&fleet, &wrong, "20"), &fleet, &mut drone, KEY);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(5), "{stdout}");
+    assert!(
+        stdout.contains("nobody holds it (1 live drones heard"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("is --key the fleet's key?"), "{stdout}");
+    let c = drone.counters();
+    assert_eq!(c.perimeter.accepted, 0, "{c:?}");
+    assert_eq!(c.verify.bad_signature as usize, datagrams.len(), "{c:?}");
+    assert!(datagrams.len() > 3, "it resent until the deadline");
     std::fs::remove_dir_all(&dir).unwrap();
 }

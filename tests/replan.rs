@@ -107,6 +107,7 @@ fn a_pushed_perimeter_moves_the_coalitions_it_left_and_their_members_follow() {
         .args(["--swarm", swarm.trim()])
         .arg("--key")
         .arg(out.join("fleet.key"))
+        .args(["--speedup", "10"])
         .output()
         .unwrap();
     assert!(

@@ -36,7 +36,13 @@ Exit codes:
        invariants violated)
   4    refused: the mission is infeasible, nothing started (plan's reason;
        `run --partial` flies the places that can be filled)
+  5    not confirmed: a perimeter push reached not every live drone by its
+       deadline (who holds it is printed; nobody, with a wrong key)
   130  interrupted by SIGINT or SIGTERM (what was done so far is written)";
+
+/// The exit code of a delivery the fleet did not confirm by its deadline
+/// (`firewatch perimeter`).
+pub const NOT_CONFIRMED: u8 = 5;
 
 /// Wildfire monitoring with coalitions of autonomous UAVs.
 #[derive(Debug, Parser)]
@@ -146,6 +152,10 @@ enum CliError {
     /// (exit 4).
     #[error("{0}")]
     Infeasible(String),
+    /// A delivery the fleet did not confirm by its deadline (exit
+    /// [`NOT_CONFIRMED`]): who holds it was printed.
+    #[error("{0}")]
+    NotConfirmed(String),
     /// SIGINT or SIGTERM ended it after `wall_s` seconds (exit 130); what
     /// was done so far was written.
     #[error("interrupted after {wall_s:.1} s of wall time{}", if written.is_empty() { String::new() } else { format!(" ({written})") })]
@@ -175,6 +185,7 @@ impl CliError {
             CliError::Mission(_) | CliError::Perimeter(_) | CliError::Usage(_) => 2,
             CliError::GoalNotMet(_) => 3,
             CliError::Infeasible(_) => 4,
+            CliError::NotConfirmed(_) => NOT_CONFIRMED,
             CliError::Interrupted { .. } => 130,
             CliError::Other(_) => 1,
         }

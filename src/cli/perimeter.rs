@@ -1,21 +1,27 @@
 //! `firewatch perimeter`: an operator pushes a fire perimeter to a running
-//! fleet, as an incident's mapping flight would bring it. The GeoJSON file
-//! is read by the mission's own loader (same errors, exit code 2), cut into
-//! FW_PERIMETER chunks (src/link/perimeter.rs), each signed with the fleet
-//! key as a MAVLink 2 frame and sent in a UDP datagram of its own to the
-//! swarm endpoint (the fleet's radio medium or router).
+//! fleet, as an incident's mapping flight would bring it, and learns who
+//! holds it. The GeoJSON file is read by the mission's own loader (same
+//! errors, exit code 2), cut into FW_PERIMETER chunks
+//! (src/link/perimeter.rs) and delivered by
+//! [`crate::link::perimeter::delivery`]: each chunk signed with the fleet
+//! key as a MAVLink 2 frame, in a UDP datagram of its own to the swarm
+//! endpoint (the fleet's radio medium or router), paced within the
+//! operator's share of the channel, resent until every live drone says it
+//! holds the update (FW_PERIMETER_ACK) or the deadline passes. Exit 0 when
+//! every live drone holds it, [`super::NOT_CONFIRMED`] otherwise.
 
 use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
 use std::path::{Path, PathBuf};
-use std::time::SystemTime;
+use std::time::{Duration, Instant, SystemTime};
 
 use super::CliError;
 use crate::fleet::report::count;
-use crate::link::perimeter::{Frames, PublishError, Publisher};
+use crate::link::perimeter::delivery::{Delivery, Pacing, Report};
+use crate::link::perimeter::{PublishError, Publisher};
 use crate::link::signing::{Key, Timestamp};
-use crate::model::perimeter;
+use crate::model::mission::NetworkSection;
+use crate::model::{perimeter, Mission};
 use anyhow::Context;
-use geo::MultiPolygon;
 
 /// `n` with `one` or `many` as the count asks.
 fn plural(n: usize, one: &str, many: &str) -> String {
@@ -33,7 +39,8 @@ pub struct PerimeterArgs {
     /// or FeatureCollection in WGS84.
     file: PathBuf,
     /// Where the fleet listens, HOST:PORT (UDP; `udpout:HOST:PORT` as the
-    /// companions write it works too).
+    /// companions write it works too). The fleet's frames come back to the
+    /// socket the chunks leave from.
     #[arg(long, value_name = "ENDPOINT")]
     swarm: String,
     /// Fleet key for the swarm link: 64 hex characters or 32 bytes.
@@ -47,19 +54,33 @@ pub struct PerimeterArgs {
     /// System id the frames come from (255: a ground station).
     #[arg(long, default_value_t = 255, value_name = "ID")]
     system_id: u8,
+    /// The fleet's mission file: the pacing follows its `[network]`
+    /// (`bit_rate_bps`, `operator_share`); without it, a 64 kbit/s channel
+    /// and a share of 0.25.
+    #[arg(long, value_name = "FILE")]
+    mission: Option<PathBuf>,
+    /// Give up after this many seconds of the fleet's clock if some live
+    /// drone still does not hold the update.
+    #[arg(long, default_value_t = 120.0, value_name = "S")]
+    deadline: f64,
+    /// The fleet's clock runs this many times the wall clock (`firewatch
+    /// run --speedup`); 1 for real vehicles.
+    #[arg(long, default_value_t = 1.0, value_name = "X")]
+    speedup: f64,
 }
 
 /// The signed FW_PERIMETER frames of update `update` of `perimeter`
 /// (read from `path`, which names it in errors), from system
 /// `system_id`, stamped from `now` on.
+#[cfg(test)]
 pub fn frames(
     path: &Path,
     update: u32,
-    perimeter: &MultiPolygon<f64>,
+    perimeter: &geo::MultiPolygon<f64>,
     key: Key,
     system_id: u8,
     now: Timestamp,
-) -> Result<Frames, CliError> {
+) -> Result<crate::link::perimeter::Frames, CliError> {
     let bad = |e: PublishError| match e {
         PublishError::Sign(_) => CliError::Other(e.into()),
         PublishError::NoSystem => CliError::Usage(format!("--system-id {system_id}: {e}")),
@@ -81,10 +102,80 @@ fn endpoint(s: &str) -> Result<SocketAddr, CliError> {
         .ok_or_else(|| CliError::Usage(format!("--swarm {s}: not a HOST:PORT")))
 }
 
+/// The pacing of `--mission`'s `[network]`, or the defaults.
+fn pacing(mission: Option<&Path>) -> Result<Pacing, CliError> {
+    Ok(match mission {
+        Some(p) => Pacing::of(&Mission::load(p)?.network),
+        None => Pacing::of(&NetworkSection::default()),
+    })
+}
+
+/// The lines that say who holds update `r.update`.
+pub(super) fn tell(r: &Report, what: &str) -> String {
+    let ids = |v: &[u8]| {
+        v.iter()
+            .map(|s| s.to_string())
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let mut out = String::new();
+    let live_holders = r.live.len() - r.missing.len();
+    if r.delivered() {
+        out += &format!(
+            "{what}: held by all {} live drones after {:.1} s ({}, {}, {} bytes)\n",
+            r.live.len(),
+            r.all_held_after_s.unwrap_or(0.0),
+            count(r.rounds as usize, "round"),
+            count(r.frames as usize, "frame"),
+            r.bytes
+        );
+    } else if live_holders == 0 {
+        out += &format!(
+            "{what}: nobody holds it ({} live drones heard; {}, {} sent)\n",
+            r.live.len(),
+            count(r.rounds as usize, "round"),
+            count(r.frames as usize, "frame"),
+        );
+    } else {
+        out += &format!(
+            "{what}: held by {live_holders} of {} live drones ({}, {} sent)\n",
+            r.live.len(),
+            count(r.rounds as usize, "round"),
+            count(r.frames as usize, "frame"),
+        );
+    }
+    out += &format!("  held by: {}\n", ids(&r.holders));
+    if !r.missing.is_empty() {
+        out += &format!("  not held by: {}\n", ids(&r.missing));
+    }
+    if r.live.is_empty() {
+        out += "  no drone heard: is --swarm the fleet's endpoint?\n";
+    } else if r.verified == 0 && r.unverified > 0 {
+        out += &format!(
+            "  none of the {} frames heard verified with this key: is --key the fleet's key?\n",
+            r.unverified
+        );
+    }
+    out
+}
+
 pub(super) fn run(a: PerimeterArgs) -> Result<(), CliError> {
     let fire = perimeter::load(&a.file)?;
     let key = Key::load(&a.key).map_err(|e| CliError::Usage(format!("--key: {e}")))?;
     let to = endpoint(&a.swarm)?;
+    if !(a.deadline.is_finite() && a.deadline > 0.0) {
+        return Err(CliError::Usage(format!(
+            "--deadline must be > 0 seconds, got {}",
+            a.deadline
+        )));
+    }
+    if !(a.speedup.is_finite() && a.speedup > 0.0) {
+        return Err(CliError::Usage(format!(
+            "--speedup must be > 0, got {}",
+            a.speedup
+        )));
+    }
+    let pacing = pacing(a.mission.as_deref())?;
     let now = SystemTime::now();
     let update = a.update.unwrap_or_else(|| {
         let secs = now
@@ -93,33 +184,92 @@ pub(super) fn run(a: PerimeterArgs) -> Result<(), CliError> {
             .as_secs();
         u32::try_from(secs).unwrap_or(u32::MAX)
     });
-    let made = frames(
-        &a.file,
-        update,
-        &fire,
-        key,
+    let bad = |e: PublishError| match e {
+        PublishError::Sign(_) => CliError::Other(e.into()),
+        PublishError::NoSystem => CliError::Usage(format!("--system-id {}: {e}", a.system_id)),
+        e => CliError::Usage(format!("{}: {e}", a.file.display())),
+    };
+    let publisher = Publisher::new(key.clone(), a.system_id).map_err(bad)?;
+    let chunks = publisher.chunks(update, &fire).map_err(bad)?;
+    let vertices: usize = chunks.iter().map(|c| c.vertex_count as usize).sum();
+    let what = format!("perimeter update {update}");
+    println!(
+        "{what}: {}, {} in {}, to {to} from system {}, paced at {:.0} % of {:.0} bit/s",
+        count(chunks.len(), "chunk"),
+        plural(vertices, "vertex", "vertices"),
+        count(fire.0.len(), "polygon"),
         a.system_id,
-        Timestamp::from_system_time(now),
-    )?;
+        pacing.share * 100.0,
+        pacing.bit_rate_bps,
+    );
     let bind: SocketAddr = if to.is_ipv4() {
         ([0, 0, 0, 0], 0).into()
     } else {
         (std::net::Ipv6Addr::UNSPECIFIED, 0).into()
     };
     let socket = UdpSocket::bind(bind).context("cannot open a UDP socket")?;
-    for f in &made.frames {
+    let start = Instant::now();
+    let fleet_s = || start.elapsed().as_secs_f64() * a.speedup;
+    let mut d = Delivery::new(publisher, key, chunks, pacing, 0.0, a.deadline);
+    let mut buf = vec![0u8; 4096];
+    let mut rounds = 1;
+    loop {
+        let now = fleet_s();
+        let ts = Timestamp::from_system_time(SystemTime::now());
+        while let Some(f) = d.poll_transmit(now, ts).context("cannot sign a chunk")? {
+            socket
+                .send_to(&f, to)
+                .with_context(|| format!("cannot send to {to}"))?;
+        }
+        if d.finished(now) {
+            break;
+        }
+        let r = d.report(now);
+        if r.rounds > rounds {
+            rounds = r.rounds;
+            eprintln!(
+                "{what}: round {rounds} at {now:.1} s, held by {} of {} live drones",
+                r.live.len() - r.missing.len(),
+                r.live.len()
+            );
+        }
+        // Wake for the next frame or judgement, and at least every 50 ms
+        // of wall time for what the fleet says.
+        let wait = ((d.poll_timeout(now) - now) / a.speedup).clamp(0.001, 0.05);
         socket
-            .send_to(f, to)
-            .with_context(|| format!("cannot send to {to}"))?;
+            .set_read_timeout(Some(Duration::from_secs_f64(wait)))
+            .context("cannot wait on the UDP socket")?;
+        match socket.recv_from(&mut buf) {
+            Ok((n, _)) => d.handle_datagram(
+                &buf[..n],
+                fleet_s(),
+                Timestamp::from_system_time(SystemTime::now()),
+            ),
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                ) => {}
+            // A closed port on loopback answers with ICMP: nobody there
+            // yet; go on listening until the deadline.
+            Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => {}
+            Err(e) => {
+                return Err(CliError::Other(
+                    anyhow::Error::new(e).context("cannot receive from the swarm"),
+                ))
+            }
+        }
     }
-    println!(
-        "perimeter update {update}: {}, {} in {}, sent to {to} from system {}",
-        count(made.frames.len(), "chunk"),
-        plural(made.vertices, "vertex", "vertices"),
-        count(fire.0.len(), "polygon"),
-        a.system_id
-    );
-    Ok(())
+    let r = d.report(fleet_s());
+    print!("{}", tell(&r, &what));
+    if r.delivered() {
+        Ok(())
+    } else {
+        Err(CliError::NotConfirmed(format!(
+            "{what}: not held by every live drone within {} s",
+            a.deadline
+        )))
+    }
 }
 
 #[cfg(test)]

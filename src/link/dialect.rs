@@ -15,6 +15,7 @@
 //! | 44008 | [`FW_STATUS_DATA`] | every companion -> everyone, ~1 Hz |
 //! | 44009 | [`FW_ROSTER_DATA`] | leader -> its members |
 //! | 44010 | [`FW_PERIMETER_DATA`] | perimeter publisher (any system, e.g. an operator's ground station) -> everyone, in chunks |
+//! | 44011 | [`FW_PERIMETER_ACK_DATA`] | every drone -> the perimeter publisher it hears: the update held, the chunks held of one in progress |
 //!
 //! Only the swarm messages are generated here (a second copy of
 //! ardupilotmega and common would double the crate's compile time); the

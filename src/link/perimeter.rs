@@ -48,6 +48,7 @@ use geo::{Coord, LineString, MultiPolygon, Polygon, Validation};
 
 use super::dialect::FW_PERIMETER_DATA;
 
+pub mod delivery;
 pub mod publish;
 pub use publish::{Frames, PublishError, Publisher, GROUND_STATION_COMPONENT};
 
@@ -353,6 +354,23 @@ impl Reassembler {
     /// Updates in progress.
     pub fn in_progress(&self) -> usize {
         self.pending.len()
+    }
+
+    /// The chunks held of update `update` of system `sender` while it is in
+    /// progress, as FW_PERIMETER_ACK's bitmap: bit `k % 8` of byte `k / 8`
+    /// for chunk `k`. `None` when no such update is in progress.
+    pub fn held_chunks(&self, sender: u8, update: u32) -> Option<[u8; 32]> {
+        let p = self
+            .pending
+            .iter()
+            .find(|p| p.sender == sender && p.update == update)?;
+        let mut bits = [0u8; 32];
+        for (k, part) in p.parts.iter().enumerate() {
+            if part.is_some() {
+                bits[k / 8] |= 1 << (k % 8);
+            }
+        }
+        Some(bits)
     }
 
     /// One chunk from system `sender`: the perimeter when it completes

@@ -403,7 +403,7 @@ pub fn to_swarm(msg: &Message, target_system: u8, target_component: u8) -> Swarm
 }
 
 /// The negotiation message a swarm message carries (its target aside), or
-/// `None` for FW_STATUS, FW_ROSTER and FW_PERIMETER.
+/// `None` for FW_STATUS, FW_ROSTER, FW_PERIMETER and FW_PERIMETER_ACK.
 pub fn from_swarm(msg: &SwarmMessage) -> Result<Option<Message>, DecodeError> {
     let m = match msg {
         SwarmMessage::FW_PROPOSAL(p) => Message::Proposal(Proposal {
@@ -471,9 +471,10 @@ pub fn from_swarm(msg: &SwarmMessage) -> Result<Option<Message>, DecodeError> {
             accept: flag("FW_ASSIGN_ACK", a.accept)?,
             price: a.price,
         }),
-        SwarmMessage::FW_STATUS(_) | SwarmMessage::FW_ROSTER(_) | SwarmMessage::FW_PERIMETER(_) => {
-            return Ok(None)
-        }
+        SwarmMessage::FW_STATUS(_)
+        | SwarmMessage::FW_ROSTER(_)
+        | SwarmMessage::FW_PERIMETER(_)
+        | SwarmMessage::FW_PERIMETER_ACK(_) => return Ok(None),
     };
     Ok(Some(m))
 }

@@ -553,6 +553,9 @@ fn fold(msg: &mut SwarmMessage) {
             m.polygon %= 2;
             m.ring %= 2;
         }
+        SwarmMessage::FW_PERIMETER_ACK(m) => {
+            m.target_system %= 8;
+        }
     }
 }
 

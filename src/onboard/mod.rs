@@ -234,10 +234,33 @@ impl Companion {
                 SwarmIn::Roster { from, roster } => self.drone.handle_roster(from, &roster, t),
                 // A new fire: the zones below the overlap move
                 // (src/drone/replan.rs).
-                SwarmIn::Perimeter { update, perimeter } => {
+                SwarmIn::Perimeter {
+                    update,
+                    sender,
+                    perimeter,
+                } => {
                     let origin = &self.instance.scenario.origin;
                     let fire = crate::model::FireZone::from_perimeter(&perimeter, origin);
-                    self.drone.handle_perimeter(update, &fire);
+                    let before = self.status().station;
+                    if let Some(r) = self.drone.handle_perimeter(update, &fire) {
+                        let after = self.status().station;
+                        let moved_m = match (before, after) {
+                            (Some(a), Some(b)) => Some(Vec2::new(b.0 - a.0, b.1 - a.1).norm()),
+                            _ => None,
+                        };
+                        tracing::info!(
+                            sysid = self.sysid,
+                            t = now,
+                            update,
+                            from = sender,
+                            vertices = geo::CoordsIter::coords_count(&perimeter),
+                            zones_moved = ?r.moved,
+                            station_before = ?before,
+                            station_after = ?after,
+                            station_moved_m = ?moved_m,
+                            "perimeter update adopted"
+                        );
+                    }
                 }
             }
         }
@@ -449,6 +472,7 @@ impl Companion {
             self.to_autopilot.push_back((header, msg));
         }
         let ts = self.stamp(now);
+        self.swarm.poll_acks(ts);
         while let Some(r) = self.drone.poll_roster() {
             self.swarm.send_roster(&r, ts);
         }

@@ -14,7 +14,9 @@
 //! shape. The endpoint's [`Reassembler`] puts each update together and
 //! hands the drone the perimeter once every chunk of it has arrived
 //! ([`SwarmIn::Perimeter`]); what it refuses is counted in
-//! [`SwarmCounters::perimeter`].
+//! [`SwarmCounters::perimeter`]. The endpoint answers each publisher with
+//! FW_PERIMETER_ACK (src/onboard/swarm/ack.rs): the update it holds, the
+//! chunks it has of one in progress ([`SwarmEndpoint::poll_acks`]).
 //!
 //! The decoder refuses numbers no drone sends (src/link/swarm.rs); with
 //! the fleet's [`FleetShape`] ([`SwarmEndpoint::with_shape`]) the endpoint
@@ -28,7 +30,10 @@
 //! fixed base plus simulated time in a simulation). The [`Signer`] keeps the
 //! timestamps strictly increasing whatever it is given.
 
+mod ack;
 mod rejects;
+
+pub use ack::{ACK_EVERY_S, ACK_HOLDOFF_S};
 
 use std::collections::VecDeque;
 
@@ -41,7 +46,7 @@ use crate::drone::succession::RosterMsg;
 use crate::drone::{Phase, Status};
 use crate::link::dialect::SwarmMessage;
 use crate::link::dialect::FW_ROSTER_DATA;
-use crate::link::perimeter::{PerimeterCounters, Reassembler};
+use crate::link::perimeter::{PerimeterCounters, Reassembler, Refused as ChunkRefused};
 use crate::link::signing::{Key, Signer, Timestamp, Verifier, VerifyStats};
 use crate::link::swarm::{DecodeError, Received, SwarmIds, COMPANION_COMPONENT};
 use crate::link::{roster, status};
@@ -86,6 +91,8 @@ pub enum SwarmIn {
     Perimeter {
         /// Its update number.
         update: u32,
+        /// The system id of its publisher.
+        sender: u8,
         /// The perimeter: x longitude, y latitude, degrees; rings closed.
         perimeter: geo::MultiPolygon<f64>,
     },
@@ -130,6 +137,8 @@ pub struct SwarmCounters {
     /// the drone (`accepted`), refused once complete (`invalid`) or
     /// discarded incomplete (`superseded`).
     pub perimeter: PerimeterCounters,
+    /// FW_PERIMETER_ACKs sent (counted in `sent` too).
+    pub perimeter_acks: u64,
 }
 
 impl SwarmCounters {
@@ -325,6 +334,7 @@ pub struct SwarmEndpoint {
     out: VecDeque<Vec<u8>>,
     shape: Option<FleetShape>,
     perimeters: Reassembler,
+    acks: ack::Acks,
     rejects: rejects::Rejects,
 }
 
@@ -345,6 +355,7 @@ impl SwarmEndpoint {
             out: VecDeque::new(),
             shape: None,
             perimeters: Reassembler::new(),
+            acks: ack::Acks::default(),
             rejects: rejects::Rejects::default(),
         }
     }
@@ -438,6 +449,19 @@ impl SwarmEndpoint {
         self.queue(&SwarmMessage::FW_ROSTER(w), ts);
     }
 
+    /// Queue the FW_PERIMETER_ACKs due at `ts` (src/onboard/swarm/ack.rs).
+    pub fn poll_acks(&mut self, ts: Timestamp) {
+        for a in self.acks.due(&self.perimeters, ts) {
+            self.counters.perimeter_acks += 1;
+            self.queue(&SwarmMessage::FW_PERIMETER_ACK(a), ts);
+        }
+    }
+
+    /// The last perimeter update this endpoint handed over.
+    pub fn perimeter_held(&self) -> Option<u32> {
+        self.perimeters.applied()
+    }
+
     /// The next datagram to send (one signed frame).
     pub fn poll_datagram(&mut self) -> Option<Vec<u8>> {
         self.out.pop_front()
@@ -453,6 +477,7 @@ impl SwarmEndpoint {
         let shape = self.shape.as_ref();
         let own = self.sysid;
         let perimeters = &mut self.perimeters;
+        let acks = &mut self.acks;
         let rejects = &mut self.rejects;
         // The datagram is whole: `finish()` ends it (as `Verifier::feed`).
         self.deframer.push(datagram);
@@ -482,11 +507,24 @@ impl SwarmEndpoint {
                 // counts what it refuses.
                 if let (SwarmMessage::FW_PERIMETER(chunk), 1..) = (&msg, source) {
                     match perimeters.push(source, chunk) {
-                        Ok(Some(p)) => got.push(SwarmIn::Perimeter {
-                            update: p.update,
-                            perimeter: p.perimeter,
-                        }),
-                        Ok(None) => {}
+                        Ok(Some(p)) => {
+                            acks.applied(source, p.update, ts);
+                            got.push(SwarmIn::Perimeter {
+                                update: p.update,
+                                sender: source,
+                                perimeter: p.perimeter,
+                            })
+                        }
+                        Ok(None) | Err(ChunkRefused::Duplicate { .. }) => {
+                            acks.heard(source, chunk.update, ts)
+                        }
+                        // The publisher resends what this drone holds (or
+                        // has passed): it is told so.
+                        Err(ChunkRefused::Stale { .. })
+                            if perimeters.applied().is_some_and(|a| chunk.update <= a) =>
+                        {
+                            acks.heard(source, chunk.update, ts)
+                        }
                         Err(e) => tracing::debug!(error = %e, "perimeter chunk dropped"),
                     }
                     continue;

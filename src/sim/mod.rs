@@ -13,6 +13,7 @@ pub mod campaign;
 pub mod faults;
 pub mod incident;
 pub mod invariants;
+pub mod operator;
 pub mod world;
 
 use serde::Serialize;

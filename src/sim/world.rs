@@ -60,6 +60,11 @@ fn stamp_base() -> Timestamp {
     Timestamp::from_unix(Duration::from_secs(1_750_000_000))
 }
 
+/// The signing timestamp at simulated time `now`.
+fn sim_stamp(now: f64) -> Timestamp {
+    Timestamp::from_units(stamp_base().units() + (now * 1e5) as u64)
+}
+
 /// A swarm datagram on the medium.
 #[derive(Clone)]
 pub(super) struct Datagram {
@@ -138,6 +143,8 @@ pub struct World {
     pub(super) empty_since: std::collections::BTreeMap<(usize, usize), f64>,
     /// The fire as it grows, and its perimeter updates (`[fire.spread]`).
     pub(super) fire: Option<Growing>,
+    /// The operator's perimeter pushes ([`super::operator`]).
+    pub operator: super::operator::Operator,
 }
 
 /// The scenario of run seed `seed`: the mission's seed plus it, as
@@ -242,7 +249,12 @@ impl World {
         let last_fault_s = faults.iter().map(|f| f.at_s).fold(0.0, f64::max);
         let live: Vec<usize> = (0..inst.followers().len()).collect();
         let target = super::invariants::fillable(&inst, &live);
+        let operator = super::operator::Operator::new(
+            crate::fleet::run::run_key(mission.mission.seed),
+            crate::link::perimeter::delivery::Pacing::of(&mission.network),
+        );
         Ok(World {
+            operator,
             fire,
             live,
             target,
@@ -281,6 +293,11 @@ impl World {
             .and_then(|d| d.companion.as_ref())
     }
 
+    /// The runner's coverage tracker.
+    pub fn tracker(&self) -> &Tracker {
+        &self.tracker
+    }
+
     /// Simulated time now.
     pub fn now(&self) -> f64 {
         self.now
@@ -300,6 +317,9 @@ impl World {
         }
         if let Some(f) = &self.fire {
             t = t.min(f.next_s);
+        }
+        if let Some(o) = self.operator.poll_timeout(self.now) {
+            t = t.min(o);
         }
         let mut drones = f64::INFINITY;
         for d in &self.drones {
@@ -341,6 +361,9 @@ impl World {
         }
         if self.fire.as_ref().is_some_and(|f| now >= f.next_s) {
             self.publish_perimeter(now);
+        }
+        if self.operator.poll_timeout(now).is_some_and(|t| t <= now) {
+            self.operate(now);
         }
         let t = Time::from_secs(now);
         while let Some(d) = self.medium.poll_deliver(t) {
@@ -455,7 +478,7 @@ impl World {
         let Some(fire) = self.fire.as_mut() else {
             return;
         };
-        let stamp = Timestamp::from_units(stamp_base().units() + (now * 1e5) as u64);
+        let stamp = sim_stamp(now);
         let frames = match fire.publish(now, &self.inst.scenario.origin, stamp, &zones) {
             Ok(f) => f,
             Err(e) => {
@@ -480,6 +503,32 @@ impl World {
         // Sending joined it; it hears nothing (the drones' frames would be
         // copied to it for nobody).
         self.medium.leave(MAPPING_NODE);
+    }
+
+    /// The operator's frames due now on the air from its node, which
+    /// stays on the medium while a push is on (it hears the fleet's
+    /// answers).
+    fn operate(&mut self, now: f64) {
+        let node = super::operator::OPERATOR_SYSID as usize;
+        let frames = match self.operator.poll(now, sim_stamp(now)) {
+            Ok(f) => f,
+            Err(e) => {
+                tracing::warn!(error = %e, "perimeter push not started");
+                Vec::new()
+            }
+        };
+        let t = Time::from_secs(now);
+        for bytes in frames {
+            let len = bytes.len();
+            let d = Datagram {
+                bytes: Rc::new(bytes),
+                flood: false,
+            };
+            self.medium.send(node, d, len, t);
+        }
+        if !self.operator.busy() {
+            self.medium.leave(node);
+        }
     }
 
     /// Forged (a genuine frame with another signature), replayed (a genuine
@@ -632,6 +681,10 @@ impl World {
         self.bursts.retain(|b| b.0 > now);
         let loss = self.bursts.iter().map(|b| b.1).fold(0.0, f64::max);
         if loss > 0.0 && self.rng.random_bool(loss) {
+            return;
+        }
+        if to == super::operator::OPERATOR_SYSID as usize {
+            self.operator.hear(&d.bytes, now, sim_stamp(now));
             return;
         }
         let Some(i) = self.drones.iter().position(|x| x.sysid as usize == to) else {

@@ -10,7 +10,7 @@ use geo::MultiPolygon;
 use mavlink::MavHeader;
 
 use super::{to_chunks, ChunkError, Reassembler, Refused};
-use crate::link::dialect::SwarmMessage;
+use crate::link::dialect::{SwarmMessage, FW_PERIMETER_DATA};
 use crate::link::signing::{Key, SignError, Signer, Timestamp};
 
 /// MAV_COMP_ID_MISSIONPLANNER: the component a publisher's frames come
@@ -70,6 +70,39 @@ impl Publisher {
         self.system_id
     }
 
+    /// The chunks of update `update` of `perimeter` (longitude/latitude
+    /// degrees), checked by a reassembler as a drone's first.
+    pub fn chunks(
+        &self,
+        update: u32,
+        perimeter: &MultiPolygon<f64>,
+    ) -> Result<Vec<FW_PERIMETER_DATA>, PublishError> {
+        let chunks = to_chunks(update, perimeter)?;
+        let mut check = Reassembler::new();
+        for c in &chunks {
+            check.push(self.system_id, c)?;
+        }
+        Ok(chunks)
+    }
+
+    /// One chunk as a signed frame, stamped `now` (or just after the last
+    /// frame signed): a chunk sent again is signed again, so that a drone's
+    /// verifier takes it as new.
+    pub fn sign(
+        &mut self,
+        chunk: &FW_PERIMETER_DATA,
+        now: Timestamp,
+    ) -> Result<Vec<u8>, SignError> {
+        let header = MavHeader {
+            system_id: self.system_id as _,
+            component_id: GROUND_STATION_COMPONENT as _,
+            sequence: self.seq,
+        };
+        self.seq = self.seq.wrapping_add(1);
+        self.signer
+            .sign(header, &SwarmMessage::FW_PERIMETER(chunk.clone()), now)
+    }
+
     /// The frames of update `update` of `perimeter` (longitude/latitude
     /// degrees), stamped from `now` on.
     pub fn frames(
@@ -78,23 +111,10 @@ impl Publisher {
         perimeter: &MultiPolygon<f64>,
         now: Timestamp,
     ) -> Result<Frames, PublishError> {
-        let chunks = to_chunks(update, perimeter)?;
-        let mut check = Reassembler::new();
-        for c in &chunks {
-            check.push(self.system_id, c)?;
-        }
+        let chunks = self.chunks(update, perimeter)?;
         let mut out = Vec::with_capacity(chunks.len());
         for c in &chunks {
-            let header = MavHeader {
-                system_id: self.system_id as _,
-                component_id: GROUND_STATION_COMPONENT as _,
-                sequence: self.seq,
-            };
-            self.seq = self.seq.wrapping_add(1);
-            out.push(
-                self.signer
-                    .sign(header, &SwarmMessage::FW_PERIMETER(c.clone()), now)?,
-            );
+            out.push(self.sign(c, now)?);
         }
         Ok(Frames {
             frames: out,

@@ -51,6 +51,11 @@ pub struct NetworkSection {
     /// what its serial port brings (default 1 s).
     #[serde(default = "default_tx_queue")]
     pub tx_queue_s: f64,
+    /// The share of the channel's airtime an operator's perimeter push
+    /// (`firewatch perimeter`) may take, in (0, 1] (default 0.25): its
+    /// chunks are paced so that the fleet keeps the rest.
+    #[serde(default = "default_operator_share")]
+    pub operator_share: f64,
 }
 
 impl Default for NetworkSection {
@@ -66,8 +71,13 @@ impl Default for NetworkSection {
             radio_range_m: 0.0,
             bit_rate_bps: default_bit_rate(),
             tx_queue_s: default_tx_queue(),
+            operator_share: default_operator_share(),
         }
     }
+}
+
+fn default_operator_share() -> f64 {
+    0.25
 }
 
 fn default_tx_queue() -> f64 {
@@ -132,6 +142,12 @@ impl NetworkSection {
                     "must be > 0 bits per second (a SiK radio: 64000), got {}",
                     self.bit_rate_bps
                 ),
+            );
+        }
+        if !(self.operator_share > 0.0 && self.operator_share <= 1.0) {
+            return bad(
+                "network.operator_share",
+                format!("must be in (0, 1], got {}", self.operator_share),
             );
         }
         if !(self.tx_queue_s.is_finite() && self.tx_queue_s > 0.0) {

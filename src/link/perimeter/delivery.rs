@@ -1,0 +1,337 @@
+//! Paced, confirmed delivery of one perimeter update (docs/companion.md,
+//! "The operator's channel"), sans IO: the sender's side of FW_PERIMETER
+//! and FW_PERIMETER_ACK, driven by `firewatch perimeter` over a socket and
+//! by the simulation in virtual time.
+//!
+//! - **Pacing.** Chunks go out one at a time, each after the one before has
+//!   had its share of the air: a frame of `L` bytes is followed by a gap of
+//!   `L * 8 / (bit_rate_bps * share)` seconds ([`Pacing`], from the
+//!   mission's `network.bit_rate_bps` and `network.operator_share`), so
+//!   the fleet's own traffic keeps the rest of the channel and no chunk
+//!   waits behind the sender's own in the radio's transmit queue.
+//! - **Acknowledgement.** Every drone answers with FW_PERIMETER_ACK
+//!   (src/onboard/swarm/ack.rs): the update it holds, and the chunks it
+//!   has of one in progress. Drones are known by their FW_STATUS: a system
+//!   whose status was heard in the last [`LIVE_S`] is live, signed with
+//!   the key or not (a wrong key still sees the fleet, and says that
+//!   nobody holds its update).
+//! - **Resending.** A round is the chunks some live drone is missing (the
+//!   first round: all of them). [`ROUND_WAIT_S`] after a round's last
+//!   chunk, the next round is what the live drones that do not hold the
+//!   update still miss by their last acknowledgement (every chunk for a
+//!   drone never heard from; all of them while no drone is heard); at
+//!   least one chunk, which asks every drone for its answer again. While
+//!   every live drone holds it, nothing is sent.
+//! - **The end.** Done when every live drone holds the update (after
+//!   listening for at least [`LIVE_S`], with at least one drone heard), or
+//!   when the deadline passes.
+//!
+//! Every chunk sent again is signed again ([`Publisher::sign`]), so that a
+//! drone's verifier takes it as new; acknowledgements count only when they
+//! verify with the key.
+
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
+
+use super::Publisher;
+use crate::link::dialect::{SwarmMessage, FW_PERIMETER_DATA};
+use crate::link::signing::{Key, SignError, Timestamp, Verifier};
+use crate::link::Deframer;
+use crate::model::mission::NetworkSection;
+
+/// A drone whose FW_STATUS was heard this recently is live, seconds.
+pub const LIVE_S: f64 = 5.0;
+
+/// How long after a round's last chunk the sender waits for the answers
+/// before the next round, seconds (a drone answers at most every
+/// [`crate::onboard::swarm::ACK_EVERY_S`]).
+pub const ROUND_WAIT_S: f64 = 3.0;
+
+/// The sender's share of the channel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pacing {
+    /// The channel's bit rate, bits per second.
+    pub bit_rate_bps: f64,
+    /// The share of it the sender may use, in (0, 1].
+    pub share: f64,
+}
+
+impl Pacing {
+    /// The pacing of a mission's `[network]`.
+    pub fn of(n: &NetworkSection) -> Pacing {
+        Pacing {
+            bit_rate_bps: n.bit_rate_bps,
+            share: n.operator_share,
+        }
+    }
+
+    /// The gap after a frame of `bytes`, seconds.
+    pub fn gap_s(&self, bytes: usize) -> f64 {
+        bytes as f64 * 8.0 / (self.bit_rate_bps * self.share)
+    }
+}
+
+/// Where a delivery stands ([`Delivery::report`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Report {
+    /// The update.
+    pub update: u32,
+    /// Its chunks.
+    pub chunks: usize,
+    /// System ids of the live drones.
+    pub live: Vec<u8>,
+    /// System ids that hold it (or a newer update), live or not.
+    pub holders: Vec<u8>,
+    /// Live drones that do not hold it.
+    pub missing: Vec<u8>,
+    /// Rounds begun.
+    pub rounds: u32,
+    /// Frames sent.
+    pub frames: u64,
+    /// Bytes sent.
+    pub bytes: u64,
+    /// Seconds from the start until every live drone held it.
+    pub all_held_after_s: Option<f64>,
+    /// Frames heard that did not verify with the key.
+    pub unverified: u64,
+    /// Frames heard that did.
+    pub verified: u64,
+}
+
+impl Report {
+    /// Every live drone holds it, and there is one.
+    pub fn delivered(&self) -> bool {
+        !self.live.is_empty() && self.missing.is_empty()
+    }
+}
+
+/// The sending side of one update.
+#[derive(Debug)]
+pub struct Delivery {
+    publisher: Publisher,
+    update: u32,
+    chunks: Vec<FW_PERIMETER_DATA>,
+    pacing: Pacing,
+    started_s: f64,
+    deadline_s: f64,
+    next_send_s: f64,
+    queue: VecDeque<usize>,
+    rounds: u32,
+    round_end_s: Option<f64>,
+    verifier: Verifier,
+    deframer: Deframer<SwarmMessage>,
+    heard: BTreeMap<u8, f64>,
+    holders: BTreeSet<u8>,
+    bitmaps: BTreeMap<u8, [u8; 32]>,
+    frames: u64,
+    bytes: u64,
+    unverified: u64,
+    verified: u64,
+    all_held_s: Option<f64>,
+}
+
+impl Delivery {
+    /// The delivery of `chunks` (of one update, as
+    /// [`Publisher::chunks`] made them) by `publisher`, signed with the
+    /// same `key`, started at `now` and given up `deadline_s` later.
+    pub fn new(
+        publisher: Publisher,
+        key: Key,
+        chunks: Vec<FW_PERIMETER_DATA>,
+        pacing: Pacing,
+        now: f64,
+        deadline_s: f64,
+    ) -> Delivery {
+        let update = chunks.first().map_or(0, |c| c.update);
+        Delivery {
+            publisher,
+            update,
+            queue: (0..chunks.len()).collect(),
+            chunks,
+            pacing,
+            started_s: now,
+            deadline_s: now + deadline_s,
+            next_send_s: now,
+            rounds: 1,
+            round_end_s: None,
+            verifier: Verifier::new(key),
+            deframer: Deframer::new(),
+            heard: BTreeMap::new(),
+            holders: BTreeSet::new(),
+            bitmaps: BTreeMap::new(),
+            frames: 0,
+            bytes: 0,
+            unverified: 0,
+            verified: 0,
+            all_held_s: None,
+        }
+    }
+
+    /// The update delivered.
+    pub fn update(&self) -> u32 {
+        self.update
+    }
+
+    fn live(&self, now: f64) -> impl Iterator<Item = u8> + '_ {
+        self.heard
+            .iter()
+            .filter(move |(_, &t)| now - t <= LIVE_S)
+            .map(|(&s, _)| s)
+    }
+
+    /// Where it stands at `now`.
+    pub fn report(&self, now: f64) -> Report {
+        let live: Vec<u8> = self.live(now).collect();
+        let missing = live
+            .iter()
+            .copied()
+            .filter(|s| !self.holders.contains(s))
+            .collect();
+        Report {
+            update: self.update,
+            chunks: self.chunks.len(),
+            live,
+            holders: self.holders.iter().copied().collect(),
+            missing,
+            rounds: self.rounds,
+            frames: self.frames,
+            bytes: self.bytes,
+            all_held_after_s: self.all_held_s.map(|t| t - self.started_s),
+            unverified: self.unverified,
+            verified: self.verified,
+        }
+    }
+
+    /// True once every live drone holds it (see the module) or the deadline
+    /// passed at `now`.
+    pub fn finished(&mut self, now: f64) -> bool {
+        self.check(now);
+        self.all_held_s.is_some() || now >= self.deadline_s
+    }
+
+    fn check(&mut self, now: f64) {
+        if self.all_held_s.is_some() || now < self.started_s + LIVE_S {
+            return;
+        }
+        let r = self.report(now);
+        if r.delivered() {
+            self.all_held_s = Some(now);
+        }
+    }
+
+    /// The next signed frame to send at `now` (stamped `ts`), if the
+    /// pacing allows one.
+    pub fn poll_transmit(&mut self, now: f64, ts: Timestamp) -> Result<Option<Vec<u8>>, SignError> {
+        if self.finished(now) {
+            return Ok(None);
+        }
+        if self.queue.is_empty() {
+            match self.round_end_s {
+                Some(end) if now >= end + ROUND_WAIT_S => self.next_round(now),
+                _ => return Ok(None),
+            }
+            if self.queue.is_empty() {
+                return Ok(None);
+            }
+        }
+        if now < self.next_send_s {
+            return Ok(None);
+        }
+        let Some(k) = self.queue.pop_front() else {
+            return Ok(None);
+        };
+        let frame = self.publisher.sign(&self.chunks[k], ts)?;
+        self.frames += 1;
+        self.bytes += frame.len() as u64;
+        self.next_send_s = now + self.pacing.gap_s(frame.len());
+        if self.queue.is_empty() {
+            self.round_end_s = Some(now);
+        }
+        Ok(Some(frame))
+    }
+
+    /// The chunks the live drones that do not hold the update miss.
+    fn next_round(&mut self, now: f64) {
+        let n = self.chunks.len();
+        let live: Vec<u8> = self.live(now).collect();
+        let lacking: Vec<u8> = live
+            .iter()
+            .copied()
+            .filter(|s| !self.holders.contains(s))
+            .collect();
+        if !live.is_empty() && lacking.is_empty() {
+            // Every live drone holds it: nothing to send, look again later.
+            self.round_end_s = Some(now);
+            return;
+        }
+        let mut want = BTreeSet::new();
+        if live.is_empty() {
+            // Nobody heard yet: everything again.
+            want.extend(0..n);
+        }
+        for s in lacking {
+            let bits = self.bitmaps.get(&s).copied().unwrap_or([0; 32]);
+            want.extend((0..n).filter(|&k| bits[k / 8] & (1 << (k % 8)) == 0));
+        }
+        if want.is_empty() {
+            want.insert(0);
+        }
+        self.queue = want.into_iter().collect();
+        self.rounds += 1;
+        self.round_end_s = None;
+    }
+
+    /// When [`Delivery::poll_transmit`] may next have a frame, or the
+    /// delivery next needs a look, from `now`.
+    pub fn poll_timeout(&self, now: f64) -> f64 {
+        let mut next = if self.queue.is_empty() {
+            self.round_end_s
+                .map_or(self.deadline_s, |e| e + ROUND_WAIT_S)
+        } else {
+            self.next_send_s
+        };
+        next = next.min(self.deadline_s);
+        // The first judgement of who holds it.
+        if now < self.started_s + LIVE_S {
+            next = next.min(self.started_s + LIVE_S);
+        }
+        next
+    }
+
+    /// A datagram heard on the swarm at `now` (local timestamp `ts`): the
+    /// statuses make drones live, the verified acknowledgements for this
+    /// sender make holders. Nothing here panics on what peers send.
+    pub fn handle_datagram(&mut self, datagram: &[u8], now: f64, ts: Timestamp) {
+        self.deframer.push(datagram);
+        self.deframer.finish();
+        let me = self.publisher.system_id();
+        while let Some((h, _, msg)) = self.deframer.next() {
+            let Some(raw) = self.deframer.frame_bytes() else {
+                continue;
+            };
+            let from = h.system_id as u8;
+            if from == 0 || from == me {
+                continue;
+            }
+            if matches!(msg, SwarmMessage::FW_STATUS(_)) {
+                self.heard.insert(from, now);
+            }
+            if self.verifier.verify(raw, ts).is_err() {
+                self.unverified += 1;
+                continue;
+            }
+            self.verified += 1;
+            if let SwarmMessage::FW_PERIMETER_ACK(a) = msg {
+                if a.target_system != me {
+                    continue;
+                }
+                if a.held >= self.update {
+                    self.holders.insert(from);
+                    self.bitmaps.remove(&from);
+                } else if a.update == self.update {
+                    self.bitmaps.insert(from, a.chunks);
+                }
+            }
+        }
+        self.check(now);
+    }
+}
