@@ -181,3 +181,20 @@ fn over_sockets_the_push_into_a_running_fig3_is_held_by_all_27() {
         .collect();
     assert_eq!(held.len(), 27, "{stdout}");
 }
+
+#[test]
+fn a_push_fault_is_recorded_in_the_report_with_every_drone_holding_it() {
+    let mission = fig3();
+    let push = firewatch::sim::SimFault::parse("30:0:push:1000").unwrap();
+    let limit = mission.mission.mission_time_s;
+    let o = firewatch::sim::simulate(&mission, 0, &[push], limit).unwrap();
+    let r = serde_json::to_value(&o.report).unwrap();
+    let p = r["perimeters"].as_array().unwrap();
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert_eq!(p[0]["source"], "pushed");
+    assert_eq!(p[0]["vertices"], 1000);
+    assert_eq!(p[0]["held_by"].as_array().unwrap().len(), 27, "{}", p[0]);
+    assert_eq!(p[0]["overlaps"].as_array().unwrap().len(), 3);
+    assert!(p[0]["area_m2"].as_f64().unwrap() > 1e6);
+    assert!(o.record.violations.is_empty(), "{:?}", o.record.violations);
+}

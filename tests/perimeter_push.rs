@@ -100,13 +100,14 @@ fn signed(signer: &mut Signer, chunks: &[FW_PERIMETER_DATA]) -> Vec<Vec<u8>> {
 
 /// Run `cmd` (a `firewatch perimeter` pushing to `fleet`) while `drone`,
 /// behind `fleet`, answers as a drone does: its FW_STATUS (signed with
-/// `key`) every 100 ms to where the chunks come from, and the endpoint's
-/// FW_PERIMETER_ACKs. The command's output and every datagram it sent.
+/// `key`, its clock running `speedup` times the wall clock) every 100 ms
+/// to where the chunks come from, and the endpoint's FW_PERIMETER_ACKs. The command's output and every datagram it sent.
 fn answered(
     mut cmd: Command,
     fleet: &UdpSocket,
     drone: &mut SwarmEndpoint,
     key: [u8; 32],
+    speedup: f64,
 ) -> (std::process::Output, Vec<Vec<u8>>) {
     let mut child = cmd
         .stdout(std::process::Stdio::piped())
@@ -120,7 +121,8 @@ fn answered(
     let mut sender = None;
     let mut got = Vec::new();
     let mut buf = [0u8; 2048];
-    let mut next_status = std::time::Instant::now();
+    let began = std::time::Instant::now();
+    let mut next_status = began;
     let mut seq = 0u8;
     while child.try_wait().unwrap().is_none() {
         if let Ok((n, from)) = fleet.recv_from(&mut buf) {
@@ -137,9 +139,13 @@ fn answered(
                 sequence: seq,
             };
             seq = seq.wrapping_add(1);
-            let f = status
-                .sign(h, &SwarmMessage::FW_STATUS(Default::default()), now())
-                .unwrap();
+            // Its clock runs at the speedup the command is told.
+            let time_boot_ms = (began.elapsed().as_secs_f64() * speedup * 1000.0) as u32;
+            let st = firewatch::link::dialect::FW_STATUS_DATA {
+                time_boot_ms,
+                ..Default::default()
+            };
+            let f = status.sign(h, &SwarmMessage::FW_STATUS(st), now()).unwrap();
             let _ = fleet.send_to(&f, to);
         }
         drone.poll_acks(now());
@@ -175,7 +181,7 @@ fn a_pushed_perimeter_reaches_the_fleet_and_bad_chunks_are_counted() {
     let key = key_file(&dir);
     let fleet = UdpSocket::bind("127.0.0.1:0").unwrap();
     let mut drone = endpoint();
-    let (out, datagrams) = answered(push(&fleet, &key, "60"), &fleet, &mut drone, KEY);
+    let (out, datagrams) = answered(push(&fleet, &key, "60"), &fleet, &mut drone, KEY, 10.0);
     fleet
         .set_read_timeout(Some(Duration::from_secs(10)))
         .unwrap();
@@ -325,7 +331,7 @@ fn a_push_with_the_wrong_key_exits_5_saying_nobody_holds_it() {
     std::fs::write(&wrong, format!("{}\n", Key::new([9; 32]).to_hex())).unwrap();
     let fleet = UdpSocket::bind("127.0.0.1:0").unwrap();
     let mut drone = endpoint();
-    let (out, datagrams) = answered(push(&fleet, &wrong, "20"), &fleet, &mut drone, KEY);
+    let (out, datagrams) = answered(push(&fleet, &wrong, "20"), &fleet, &mut drone, KEY, 10.0);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(5), "{stdout}");
     assert!(
@@ -337,5 +343,69 @@ fn a_push_with_the_wrong_key_exits_5_saying_nobody_holds_it() {
     assert_eq!(c.perimeter.accepted, 0, "{c:?}");
     assert_eq!(c.verify.bad_signature as usize, datagrams.len(), "{c:?}");
     assert!(datagrams.len() > 3, "it resent until the deadline");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A surveyed perimeter of 7,630 vertices: a wobbly fire 6 km across of
+/// 7,000 around an unburnt island of 630.
+fn survey_geojson() -> String {
+    let ring = |n: usize, r: f64, wobble: f64| {
+        let mut coords: Vec<serde_json::Value> = (0..n)
+            .map(|i| {
+                let a = i as f64 / n as f64 * std::f64::consts::TAU;
+                let j = ((i as f64 * 12.9898).sin() * 43_758.545).fract() * 4.0;
+                let rr = r + wobble * (7.0 * a).sin() + j;
+                let (x, y) = (rr * a.cos(), rr * a.sin());
+                serde_json::json!([-111.7 + x / (111_195.0 * 0.8181), 35.1 + y / 111_195.0])
+            })
+            .collect();
+        coords.push(coords[0].clone());
+        coords
+    };
+    serde_json::json!({
+        "type": "Polygon",
+        "coordinates": [ring(7000, 3000.0, 150.0), ring(630, 500.0, 30.0)]
+    })
+    .to_string()
+}
+
+#[test]
+fn a_7630_vertex_perimeter_is_simplified_to_fit_and_delivered() {
+    let dir = scratch("perimeter-push-survey");
+    let key = key_file(&dir);
+    let file = dir.join("survey.geojson");
+    std::fs::write(&file, survey_geojson()).unwrap();
+    let fleet = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let mut drone = endpoint();
+    let mut cmd = firewatch();
+    cmd.arg("perimeter")
+        .arg("--swarm")
+        .arg(fleet.local_addr().unwrap().to_string())
+        .arg("--key")
+        .arg(&key)
+        .args(["--update", "3000", "--speedup", "20", "--deadline", "120"])
+        .arg(&file);
+    let (out, _) = answered(cmd, &fleet, &mut drone, KEY, 20.0);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    eprintln!("{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("perimeter simplified to fit (topology preserved): 7630 -> "))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    let pct: f64 = line
+        .rsplit_once('(')
+        .unwrap()
+        .1
+        .trim_end_matches(" %)")
+        .parse()
+        .unwrap();
+    assert!(pct.abs() <= 1.0, "{line}");
+    assert!(stdout.contains("held by all 1 live drones"), "{stdout}");
+    assert_eq!(drone.perimeter_held(), Some(3000));
     std::fs::remove_dir_all(&dir).unwrap();
 }

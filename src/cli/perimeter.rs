@@ -1,8 +1,10 @@
 //! `firewatch perimeter`: an operator pushes a fire perimeter to a running
 //! fleet, as an incident's mapping flight would bring it, and learns who
 //! holds it. The GeoJSON file is read by the mission's own loader (same
-//! errors, exit code 2), cut into FW_PERIMETER chunks
-//! (src/link/perimeter.rs) and delivered by
+//! errors, exit code 2), simplified to fit FW_PERIMETER if it has too many
+//! vertices ([`crate::link::perimeter::fit`], the area change printed, at
+//! most 1 %), cut into FW_PERIMETER chunks (src/link/perimeter.rs) and
+//! delivered by
 //! [`crate::link::perimeter::delivery`]: each chunk signed with the fleet
 //! key as a MAVLink 2 frame, in a UDP datagram of its own to the swarm
 //! endpoint (the fleet's radio medium or router), paced within the
@@ -17,7 +19,7 @@ use std::time::{Duration, Instant, SystemTime};
 use super::CliError;
 use crate::fleet::report::count;
 use crate::link::perimeter::delivery::{Delivery, Pacing, Report};
-use crate::link::perimeter::{PublishError, Publisher};
+use crate::link::perimeter::{fit, PublishError, Publisher};
 use crate::link::signing::{Key, Timestamp};
 use crate::model::mission::NetworkSection;
 use crate::model::{perimeter, Mission};
@@ -59,6 +61,11 @@ pub struct PerimeterArgs {
     /// and a share of 0.25.
     #[arg(long, value_name = "FILE")]
     mission: Option<PathBuf>,
+    /// Simplify a perimeter of more vertices than this (at most 4096, what
+    /// FW_PERIMETER carries), topology preserved, to fit; refused if its
+    /// area would change by more than 1 %.
+    #[arg(long, default_value_t = crate::link::perimeter::MAX_VERTICES, value_name = "N")]
+    max_vertices: usize,
     /// Give up after this many seconds of the fleet's clock if some live
     /// drone still does not hold the update.
     #[arg(long, default_value_t = 120.0, value_name = "S")]
@@ -100,6 +107,94 @@ fn endpoint(s: &str) -> Result<SocketAddr, CliError> {
         .ok()
         .and_then(|mut a| a.next())
         .ok_or_else(|| CliError::Usage(format!("--swarm {s}: not a HOST:PORT")))
+}
+
+/// The fleet's clock as the sender reckons it, seconds since it started:
+/// the drones' own (FW_STATUS `time_boot_ms`, the time since each
+/// companion started, simulated in `firewatch run`, whose pace drops on a
+/// busy host) while they are heard, the wall clock times `--speedup`
+/// while none is (before the first status, or a fleet fallen silent, so
+/// that a deadline passes).
+struct FleetClock {
+    speedup: f64,
+    t: f64,
+    last_wall: f64,
+    /// The newest fleet time the statuses told, and the wall time it was
+    /// heard at.
+    heard: f64,
+    heard_wall: f64,
+    /// Per system: the fleet time it was first heard at, its first and
+    /// last `time_boot_ms`.
+    drones: std::collections::BTreeMap<u8, (f64, u32, u32)>,
+}
+
+/// Wall seconds without a newer status after which the clock runs on its
+/// own.
+const SILENT_WALL_S: f64 = 2.0;
+
+/// How far the clock runs ahead of the newest status heard, fleet seconds
+/// (a drone's status period).
+const STATUS_PERIOD_S: f64 = crate::onboard::STATUS_EVERY_S;
+
+impl FleetClock {
+    fn new(speedup: f64) -> FleetClock {
+        FleetClock {
+            speedup,
+            t: 0.0,
+            last_wall: 0.0,
+            heard: f64::NEG_INFINITY,
+            heard_wall: f64::NEG_INFINITY,
+            drones: Default::default(),
+        }
+    }
+
+    /// The fleet time at wall time `wall` (seconds since the start).
+    fn now(&mut self, wall: f64) -> f64 {
+        let heard = self
+            .drones
+            .values()
+            .map(|&(at, first, last)| at + last.saturating_sub(first) as f64 / 1000.0)
+            .fold(f64::NEG_INFINITY, f64::max);
+        if heard > self.heard {
+            self.heard = heard;
+            self.heard_wall = wall;
+        }
+        let since = (wall - self.heard_wall).max(0.0);
+        self.t = if self.heard.is_finite() && since < SILENT_WALL_S {
+            // On from the newest status at the speedup, at most a status
+            // period ahead of it.
+            let ahead = (since * self.speedup).min(STATUS_PERIOD_S);
+            self.t.max(self.heard + ahead)
+        } else {
+            self.t + (wall - self.last_wall).max(0.0) * self.speedup
+        };
+        self.last_wall = wall;
+        self.t
+    }
+
+    /// The statuses of a datagram heard at wall time `wall`.
+    fn hear(&mut self, datagram: &[u8], wall: f64) {
+        use crate::link::dialect::SwarmMessage;
+        let mut d = crate::link::Deframer::<SwarmMessage>::new();
+        d.push(datagram);
+        d.finish();
+        for (h, _, m) in d {
+            let SwarmMessage::FW_STATUS(st) = m else {
+                continue;
+            };
+            let t = self.now(wall);
+            let e = self.drones.entry(h.system_id as u8).or_insert((
+                t,
+                st.time_boot_ms,
+                st.time_boot_ms,
+            ));
+            // A companion that restarted begins again from now.
+            if st.time_boot_ms < e.2 {
+                *e = (t, st.time_boot_ms, st.time_boot_ms);
+            }
+            e.2 = st.time_boot_ms;
+        }
+    }
 }
 
 /// The pacing of `--mission`'s `[network]`, or the defaults.
@@ -189,6 +284,19 @@ pub(super) fn run(a: PerimeterArgs) -> Result<(), CliError> {
         PublishError::NoSystem => CliError::Usage(format!("--system-id {}: {e}", a.system_id)),
         e => CliError::Usage(format!("{}: {e}", a.file.display())),
     };
+    let fitted = fit::fit(&fire, a.max_vertices)
+        .map_err(|e| CliError::Usage(format!("{}: {e}", a.file.display())))?;
+    if fitted.simplified() {
+        println!(
+            "perimeter simplified to fit (topology preserved): {} -> {} vertices, area {:.0} -> {:.0} m² ({:+.3} %)",
+            fitted.vertices_before,
+            fitted.vertices_after,
+            fitted.area_before_m2,
+            fitted.area_after_m2,
+            fitted.area_change() * 100.0
+        );
+    }
+    let fire = fitted.perimeter;
     let publisher = Publisher::new(key.clone(), a.system_id).map_err(bad)?;
     let chunks = publisher.chunks(update, &fire).map_err(bad)?;
     let vertices: usize = chunks.iter().map(|c| c.vertex_count as usize).sum();
@@ -209,12 +317,13 @@ pub(super) fn run(a: PerimeterArgs) -> Result<(), CliError> {
     };
     let socket = UdpSocket::bind(bind).context("cannot open a UDP socket")?;
     let start = Instant::now();
-    let fleet_s = || start.elapsed().as_secs_f64() * a.speedup;
+    let wall = || start.elapsed().as_secs_f64();
+    let mut clock = FleetClock::new(a.speedup);
     let mut d = Delivery::new(publisher, key, chunks, pacing, 0.0, a.deadline);
     let mut buf = vec![0u8; 4096];
     let mut rounds = 1;
     loop {
-        let now = fleet_s();
+        let now = clock.now(wall());
         let ts = Timestamp::from_system_time(SystemTime::now());
         while let Some(f) = d.poll_transmit(now, ts).context("cannot sign a chunk")? {
             socket
@@ -240,11 +349,14 @@ pub(super) fn run(a: PerimeterArgs) -> Result<(), CliError> {
             .set_read_timeout(Some(Duration::from_secs_f64(wait)))
             .context("cannot wait on the UDP socket")?;
         match socket.recv_from(&mut buf) {
-            Ok((n, _)) => d.handle_datagram(
-                &buf[..n],
-                fleet_s(),
-                Timestamp::from_system_time(SystemTime::now()),
-            ),
+            Ok((n, _)) => {
+                clock.hear(&buf[..n], wall());
+                d.handle_datagram(
+                    &buf[..n],
+                    clock.now(wall()),
+                    Timestamp::from_system_time(SystemTime::now()),
+                )
+            }
             Err(e)
                 if matches!(
                     e.kind(),
@@ -260,7 +372,7 @@ pub(super) fn run(a: PerimeterArgs) -> Result<(), CliError> {
             }
         }
     }
-    let r = d.report(fleet_s());
+    let r = d.report(clock.now(wall()));
     print!("{}", tell(&r, &what));
     if r.delivered() {
         Ok(())
@@ -305,6 +417,54 @@ mod tests {
             frames(path, 42, &fire, key, 0, now),
             Err(CliError::Usage(m)) if m.contains("--system-id 0")
         ));
+    }
+
+    fn status(sysid: u8, time_boot_ms: u32) -> Vec<u8> {
+        let h = mavlink::MavHeader {
+            system_id: sysid as _,
+            component_id: 191,
+            sequence: 0,
+        };
+        let mut out = Vec::new();
+        mavlink::write_versioned_msg(
+            &mut out,
+            mavlink::MavlinkVersion::V2,
+            h,
+            &SwarmMessage::FW_STATUS(crate::link::dialect::FW_STATUS_DATA {
+                time_boot_ms,
+                ..Default::default()
+            }),
+        )
+        .unwrap();
+        out
+    }
+
+    #[test]
+    fn the_fleet_clock_follows_the_drones_and_runs_on_its_own_without_them() {
+        fn at(c: &mut FleetClock, wall: f64, want: f64, why: &str) {
+            let t = c.now(wall);
+            assert!(
+                (t - want).abs() < 1e-9,
+                "at {wall}: {t}, want {want}: {why}"
+            );
+        }
+        let mut c = FleetClock::new(20.0);
+        at(&mut c, 0.5, 10.0, "nobody heard: wall times speedup");
+        c.hear(&status(3, 40_000), 0.5);
+        // A fleet slowed to 2x: 1 s of wall, 2 s of its clock.
+        c.hear(&status(3, 42_000), 1.5);
+        at(&mut c, 1.5, 12.0, "as the drone says");
+        at(&mut c, 1.525, 12.5, "between statuses at the speedup");
+        at(&mut c, 1.6, 13.0, "at most a status period ahead");
+        c.hear(&status(4, 90_000), 1.6);
+        c.hear(&status(4, 92_000), 2.0);
+        at(
+            &mut c,
+            2.0,
+            15.0,
+            "the most advanced: drone 4, heard at 13, 2 s on",
+        );
+        at(&mut c, 5.0, 15.0 + 3.0 * 20.0, "silent: the speedup again");
     }
 
     #[test]

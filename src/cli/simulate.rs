@@ -48,7 +48,8 @@ pub struct SimulateArgs {
     /// `random` (at least 3 faults drawn per seed), or a comma-separated
     /// list of `T:INSTANCE:KIND[:ARG]` (the kinds of `firewatch emulate
     /// --fault` and companion, burst:S:PCT, flood:N, duplicate:PCT,
-    /// reorder:PCT); the mission's `fleet.faults` always apply.
+    /// reorder:PCT, push:VERTICES: the operator pushes the fire); the
+    /// mission's `fleet.faults` always apply.
     #[arg(long)]
     faults: Option<String>,
     /// Worker threads (the results do not depend on it); 0 uses every core.

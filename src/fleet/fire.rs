@@ -27,17 +27,24 @@ pub struct PerimeterRecord {
     pub t_s: f64,
     /// Its update number.
     pub update: u32,
+    /// Grown by the runner's fire model, or pushed by an operator.
+    pub source: super::perimeters::Source,
     /// The fire's area then, square metres.
     pub area_m2: f64,
     /// Its vertices (closing vertices not counted).
     pub vertices: usize,
-    /// FW_PERIMETER frames it took.
+    /// FW_PERIMETER chunks it took.
     pub frames: usize,
-    /// Each coalition zone's overlap with the perimeter before this one
-    /// (the mission's fire before the first), as the coalition's leader
-    /// held the zone when this update went out: what the re-placement
-    /// over that perimeter settled to.
+    /// Grown: each coalition zone's overlap with the perimeter before this
+    /// one (the mission's fire before the first), as the coalition's
+    /// leader held the zone when this update went out: what the
+    /// re-placement over that perimeter settled to. Pushed: each zone's
+    /// overlap with this perimeter, the zones as their leaders held them
+    /// when it was complete (before they moved for it).
     pub overlaps: Vec<f64>,
+    /// System ids of the drones that said they hold it or a newer update
+    /// (FW_PERIMETER_ACK), at the end of the run.
+    pub held_by: Vec<u8>,
 }
 
 /// A growing fire and its publisher.
@@ -115,6 +122,8 @@ impl Growing {
         self.records.push(PerimeterRecord {
             t_s: now,
             update: self.update,
+            source: super::perimeters::Source::Grown,
+            held_by: Vec::new(),
             area_m2: self.zone.area_m2(),
             vertices: made.vertices,
             frames: made.frames.len(),

@@ -5,12 +5,14 @@
 //! over loopback sockets, in simulated time; the runner watches the
 //! companions' reports and writes what was flown ([`report`]), with the
 //! coverage of every place over time ([`coverage`]), and the fire as it
-//! grows, published to the fleet in perimeter updates ([`fire`]).
+//! grows, published to the fleet in perimeter updates ([`fire`]), and every
+//! perimeter in force, grown or pushed, with who holds it ([`perimeters`]).
 
 pub mod coverage;
 pub mod fire;
 pub mod observe;
 pub mod pace;
+pub mod perimeters;
 pub mod processes;
 pub mod progress;
 pub mod radio;

@@ -60,6 +60,18 @@ pub fn frame_sysid(frame: &[u8]) -> Option<u8> {
     }
 }
 
+/// Message id of a MAVLink 2 frame (a MAVLink 1 frame's one byte).
+pub fn frame_message_id(frame: &[u8]) -> Option<u32> {
+    match frame.first()? {
+        0xFD => {
+            let b = frame.get(7..10)?;
+            Some(b[0] as u32 | (b[1] as u32) << 8 | (b[2] as u32) << 16)
+        }
+        0xFE => frame.get(5).map(|&b| b as u32),
+        _ => None,
+    }
+}
+
 /// Run the medium on `socket` until `shutdown`; every frame received is
 /// also handed to `observer`. Returns the counters. The medium's nodes are
 /// the companions' system ids; the simulated time is `clock`'s.

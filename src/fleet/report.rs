@@ -628,9 +628,11 @@ pub struct RunReport {
     pub separation: crate::model::separation::SeparationReport,
     /// Every drone.
     pub drones: Vec<DroneReport>,
-    /// The perimeter updates published while the fire grew, with the
-    /// fire's area and each zone's overlap (none for a fire that stands
-    /// still).
+    /// Every perimeter in force: the updates published while the fire
+    /// grew and the ones an operator pushed, each with its source, the
+    /// fire's area, each zone's overlap and who holds it
+    /// ([`crate::fleet::perimeters`]); none for a fire that stands still
+    /// and nobody pushed.
     pub perimeters: Vec<crate::fleet::fire::PerimeterRecord>,
     /// Tracks by system id, local metres (in the GeoJSON, not the JSON).
     #[serde(skip)]
@@ -819,6 +821,32 @@ impl RunReport {
             self.leader_to_leader,
             self.swarm_rejected
         );
+        // Grown updates are many in a long watch: the last one, and every
+        // push.
+        let last_grown = self
+            .perimeters
+            .iter()
+            .rposition(|p| p.source == crate::fleet::perimeters::Source::Grown);
+        for (i, p) in self.perimeters.iter().enumerate() {
+            let pushed = p.source == crate::fleet::perimeters::Source::Pushed;
+            if !pushed && Some(i) != last_grown {
+                continue;
+            }
+            s += &format!(
+                "perimeter update {} ({}) at {:.1} s: {} vertices, {:.2} km², zone overlaps [{}]; held by {} drones\n",
+                p.update,
+                if pushed { "pushed" } else { "grown, the last" },
+                p.t_s,
+                p.vertices,
+                p.area_m2 / 1e6,
+                p.overlaps
+                    .iter()
+                    .map(|o| format!("{o:.2}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                p.held_by.len()
+            );
+        }
         let sep = &self.separation;
         match sep.closest {
             Some(c) => {

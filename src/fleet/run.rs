@@ -210,6 +210,8 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
     tracing::info!(swarm = %radio_addr, key = %key_file.display(), "swarm medium");
     // The fire as it grows, published to the fleet on the medium.
     let mut fire = super::fire::Growing::new(mission, inst.scenario.fire.clone(), key.clone());
+    // Every perimeter in force, grown or pushed, and who holds it.
+    let mut perimeter_log = super::perimeters::PerimeterLog::new(key.clone(), inst.scenario.origin);
     let fire_sock = UdpSocket::bind((loopback, 0))
         .await
         .map_err(io("bind the perimeter socket"))?;
@@ -310,6 +312,13 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
             }
             Some(frame) = obs_rx.recv() => {
                 let statuses = observer.observe(&frame, clock.now());
+                if matches!(
+                    super::radio::frame_message_id(&frame),
+                    Some(super::perimeters::FW_PERIMETER_ID | super::perimeters::FW_PERIMETER_ACK_ID)
+                ) {
+                    let stamp = crate::link::signing::Timestamp::from_system_time(std::time::SystemTime::now());
+                    perimeter_log.observe(&frame, clock.now(), stamp, || tracker.zones(&inst));
+                }
                 // Companion processes are heard on the medium only.
                 if opts.processes.is_some() && !statuses.is_empty() {
                     for (sysid, w) in statuses {
@@ -458,7 +467,7 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
         ),
         separation: separation.report(),
         drones,
-        perimeters: fire.map(|f| f.records).unwrap_or_default(),
+        perimeters: perimeter_log.records(&fire.map(|f| f.records).unwrap_or_default()),
         tracks: tracker.tracks.clone(),
     };
     let inst = Arc::try_unwrap(inst).unwrap_or_else(|a| (*a).clone());

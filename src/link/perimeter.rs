@@ -49,6 +49,7 @@ use geo::{Coord, LineString, MultiPolygon, Polygon, Validation};
 use super::dialect::FW_PERIMETER_DATA;
 
 pub mod delivery;
+pub mod fit;
 pub mod publish;
 pub use publish::{Frames, PublishError, Publisher, GROUND_STATION_COMPONENT};
 

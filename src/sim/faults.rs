@@ -5,8 +5,9 @@
 //! and those only a simulation can inject: a companion that dies, a burst
 //! of loss on the whole swarm link, duplicated and reordered swarm frames
 //! (settings of the medium from the start), and a flood of forged, replayed
-//! and truncated frames into the medium. `--faults random` draws them from
-//! the seed.
+//! and truncated frames into the medium; and the operator's perimeter
+//! pushes (`T:0:push:VERTICES`). `--faults random` draws them from the seed
+//! (pushes aside).
 
 use std::fmt;
 
@@ -39,6 +40,13 @@ pub enum SimFaultKind {
     Duplicate(f64),
     /// The medium lets frames overtake with this probability (from the start).
     Reorder(f64),
+    /// The operator pushes the fire in force then, its exteriors cut into
+    /// `vertices` vertices in all (the same shape; 0: as it is), as
+    /// `firewatch perimeter` pushes it ([`super::operator`]).
+    Push {
+        /// Vertices of the perimeter pushed (0: the fire's own).
+        vertices: u32,
+    },
 }
 
 /// A fault at a time on one instance (instance is ignored by the faults
@@ -57,14 +65,14 @@ impl SimFault {
     /// Parse `T:INSTANCE:KIND[:ARG]`: the kinds of `--fault` (`die`,
     /// `reboot`, `battery:K`, `gps`, `link:SECONDS`, `loss:PERCENT`) and `companion`,
     /// `burst:SECONDS:PERCENT`, `flood:FRAMES`, `duplicate:PERCENT`,
-    /// `reorder:PERCENT`.
+    /// `reorder:PERCENT`, `push:VERTICES`.
     pub fn parse(s: &str) -> Result<SimFault, String> {
         let parts: Vec<&str> = s.split(':').collect();
         let usage = || {
             format!(
                 "{s}: expected T:INSTANCE:KIND[:ARG] with KIND die, reboot, battery:K, gps, link:SECONDS, \
-                 loss:PERCENT, companion, burst:SECONDS:PERCENT, flood:FRAMES, duplicate:PERCENT \
-                 or reorder:PERCENT"
+                 loss:PERCENT, companion, burst:SECONDS:PERCENT, flood:FRAMES, duplicate:PERCENT, \
+                 reorder:PERCENT or push:VERTICES (the operator pushes the fire, VERTICES up to 4096, 0 as it is)"
             )
         };
         let num = |i: usize| {
@@ -97,6 +105,13 @@ impl SimFault {
             },
             ("duplicate", 4) => SimFaultKind::Duplicate(pct(3)?),
             ("reorder", 4) => SimFaultKind::Reorder(pct(3)?),
+            ("push", 4) => SimFaultKind::Push {
+                vertices: parts[3]
+                    .parse()
+                    .ok()
+                    .filter(|&v| v <= crate::link::perimeter::MAX_VERTICES as u32)
+                    .ok_or_else(usage)?,
+            },
             _ => {
                 let f = Fault::parse(s)?;
                 return Ok(SimFault {
@@ -133,6 +148,7 @@ impl SimFault {
                 | SimFaultKind::Flood { .. }
                 | SimFaultKind::Duplicate(_)
                 | SimFaultKind::Reorder(_)
+                | SimFaultKind::Push { .. }
         )
     }
 }
@@ -160,6 +176,7 @@ impl fmt::Display for SimFault {
             SimFaultKind::Flood { frames } => write!(f, "{t}:{i}:flood:{frames}"),
             SimFaultKind::Duplicate(p) => write!(f, "{t}:{i}:duplicate:{}", pc(p)),
             SimFaultKind::Reorder(p) => write!(f, "{t}:{i}:reorder:{}", pc(p)),
+            SimFaultKind::Push { vertices } => write!(f, "{t}:{i}:push:{vertices}"),
         }
     }
 }
@@ -270,12 +287,14 @@ mod tests {
             "5:0:flood:100",
             "0:0:duplicate:10",
             "0:0:reorder:15",
+            "30:0:push:1000",
         ] {
             let f = SimFault::parse(s).unwrap();
             assert_eq!(f.to_string(), s);
         }
         assert!(SimFault::parse("1:0:burst:20").is_err());
         assert!(SimFault::parse("1:0:duplicate:120").is_err());
+        assert!(SimFault::parse("1:0:push:5000").is_err());
         let a = random(5, 3, 24);
         assert!(a.len() >= RANDOM_MIN, "{a:?}");
         assert_eq!(a, random(5, 3, 24));

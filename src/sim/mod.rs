@@ -174,11 +174,12 @@ pub fn simulate(
         ),
         separation: w.separation.report(),
         drones,
-        perimeters: w
-            .fire
-            .as_ref()
-            .map(|f| f.records.clone())
-            .unwrap_or_default(),
+        perimeters: w.perimeter_log.records(
+            &w.fire
+                .as_ref()
+                .map(|f| f.records.clone())
+                .unwrap_or_default(),
+        ),
         tracks: t.tracks.clone(),
     };
     let now = w.now();

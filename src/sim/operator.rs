@@ -1,5 +1,6 @@
 //! The operator of a simulated mission: perimeters pushed as
-//! `firewatch perimeter` pushes them, one after the other, each a
+//! `firewatch perimeter` pushes them (simplified to fit FW_PERIMETER if
+//! need be), one after the other, each a
 //! [`Delivery`] (paced within `network.operator_share`, resent until
 //! every live drone holds it or [`PUSH_DEADLINE_S`] passed) from system
 //! [`OPERATOR_SYSID`] on the world's medium, in virtual time.
@@ -52,14 +53,25 @@ pub struct PushRecord {
     pub bytes: u64,
 }
 
-/// A push that cannot start: its perimeter does not fit FW_PERIMETER.
+/// A push that cannot start or go on.
 #[derive(Debug, thiserror::Error)]
-#[error("perimeter push at {at_s} s: {error}")]
-pub struct PushError {
-    /// When it was due.
-    pub at_s: f64,
-    /// Why.
-    pub error: crate::link::perimeter::PublishError,
+pub enum PushError {
+    /// Its perimeter cannot be simplified to fit FW_PERIMETER.
+    #[error("perimeter push at {at_s} s: {error}")]
+    Fit {
+        /// When it was due.
+        at_s: f64,
+        /// Why.
+        error: crate::link::perimeter::fit::FitError,
+    },
+    /// Its chunks cannot be made or signed.
+    #[error("perimeter push at {at_s} s: {error}")]
+    Publish {
+        /// When it was due.
+        at_s: f64,
+        /// Why.
+        error: crate::link::perimeter::PublishError,
+    },
 }
 
 /// The operator's pushes.
@@ -115,9 +127,12 @@ impl Operator {
                 self.update += 1;
                 let publisher =
                     Publisher::new(self.key.clone(), OPERATOR_SYSID).expect("a system id above 0");
+                let p = crate::link::perimeter::fit::fit(&p, crate::link::perimeter::MAX_VERTICES)
+                    .map_err(|error| PushError::Fit { at_s, error })?
+                    .perimeter;
                 let chunks = publisher
                     .chunks(self.update, &p)
-                    .map_err(|error| PushError { at_s, error })?;
+                    .map_err(|error| PushError::Publish { at_s, error })?;
                 let vertices = chunks.iter().map(|c| c.vertex_count as usize).sum();
                 let d = Delivery::new(
                     publisher,
@@ -134,7 +149,7 @@ impl Operator {
         let Some((at_s, polygons, vertices, d)) = self.active.as_mut() else {
             return Ok(out);
         };
-        while let Some(f) = d.poll_transmit(now, ts).map_err(|e| PushError {
+        while let Some(f) = d.poll_transmit(now, ts).map_err(|e| PushError::Publish {
             at_s: *at_s,
             error: e.into(),
         })? {
@@ -169,5 +184,69 @@ fn record(at_s: f64, polygons: usize, vertices: usize, r: &Report) -> PushRecord
         rounds: r.rounds,
         frames: r.frames,
         bytes: r.bytes,
+    }
+}
+
+/// `p` with its exteriors cut into `vertices` vertices in all (each edge
+/// into as many pieces as its share of the length asks; the same shape),
+/// or `p` itself when it has as many already.
+pub fn densified(p: &MultiPolygon<f64>, vertices: usize) -> MultiPolygon<f64> {
+    use geo::{Euclidean, Length, LineString, Polygon};
+    let (have, _) = crate::link::perimeter::fit::size(p);
+    if vertices <= have {
+        return p.clone();
+    }
+    let extra = vertices - have;
+    let edges: Vec<f64> =
+        p.0.iter()
+            .flat_map(|q| q.exterior().lines())
+            .map(|l| Euclidean.length(&l))
+            .collect();
+    let total: f64 = edges.iter().sum();
+    let mut polygons = Vec::with_capacity(p.0.len());
+    let (mut added, mut k, mut upto) = (0, 0, 0.0);
+    for q in &p.0 {
+        let mut ring = Vec::new();
+        for line in q.exterior().lines() {
+            upto += edges[k];
+            k += 1;
+            // Pieces by cumulative length, so that they add up to `extra`.
+            let due = if k == edges.len() {
+                extra
+            } else {
+                ((upto / total.max(f64::MIN_POSITIVE)) * extra as f64).floor() as usize
+            };
+            let n = due.saturating_sub(added);
+            added += n;
+            for i in 0..=n {
+                let f = i as f64 / (n + 1) as f64;
+                ring.push((
+                    line.start.x + (line.end.x - line.start.x) * f,
+                    line.start.y + (line.end.y - line.start.y) * f,
+                ));
+            }
+        }
+        polygons.push(Polygon::new(LineString::from(ring), q.interiors().to_vec()));
+    }
+    MultiPolygon::new(polygons)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use geo::{polygon, Area};
+
+    #[test]
+    fn a_densified_fire_has_the_vertices_asked_and_its_shape() {
+        let p = MultiPolygon::new(vec![polygon![
+            (x: -111.70, y: 35.10),
+            (x: -111.60, y: 35.10),
+            (x: -111.60, y: 35.20),
+            (x: -111.70, y: 35.20),
+        ]]);
+        let d = densified(&p, 1000);
+        assert_eq!(crate::link::perimeter::fit::size(&d).0, 1000);
+        assert!((d.unsigned_area() - p.unsigned_area()).abs() < 1e-12);
+        assert_eq!(densified(&p, 3), p);
     }
 }

@@ -145,6 +145,9 @@ pub struct World {
     pub(super) fire: Option<Growing>,
     /// The operator's perimeter pushes ([`super::operator`]).
     pub operator: super::operator::Operator,
+    /// The perimeters in force and who holds them, from what the swarm
+    /// carries.
+    pub(super) perimeter_log: crate::fleet::perimeters::PerimeterLog,
 }
 
 /// The scenario of run seed `seed`: the mission's seed plus it, as
@@ -253,7 +256,12 @@ impl World {
             crate::fleet::run::run_key(mission.mission.seed),
             crate::link::perimeter::delivery::Pacing::of(&mission.network),
         );
+        let perimeter_log = crate::fleet::perimeters::PerimeterLog::new(
+            crate::fleet::run::run_key(mission.mission.seed),
+            inst.scenario.origin,
+        );
         Ok(World {
+            perimeter_log,
             operator,
             fire,
             live,
@@ -469,6 +477,15 @@ impl World {
             SimFaultKind::SwarmBurst { secs, loss } => self.bursts.push((f.at_s + secs, loss)),
             SimFaultKind::Flood { frames } => self.flood(frames, now),
             SimFaultKind::Duplicate(_) | SimFaultKind::Reorder(_) => {}
+            SimFaultKind::Push { vertices } => {
+                let zone = self
+                    .fire
+                    .as_ref()
+                    .map_or(&self.inst.scenario.fire, |f| f.zone());
+                let p = zone.to_perimeter(&self.inst.scenario.origin);
+                self.operator
+                    .push(now, super::operator::densified(&p, vertices as usize));
+            }
         }
     }
 
@@ -488,6 +505,7 @@ impl World {
         };
         let t = Time::from_secs(now);
         for bytes in frames {
+            self.log_perimeters(&bytes, now);
             let bytes = Rc::new(bytes);
             if self.recent.len() == 256 {
                 self.recent.pop_front();
@@ -519,6 +537,7 @@ impl World {
         };
         let t = Time::from_secs(now);
         for bytes in frames {
+            self.log_perimeters(&bytes, now);
             let len = bytes.len();
             let d = Datagram {
                 bytes: Rc::new(bytes),
@@ -529,6 +548,20 @@ impl World {
         if !self.operator.busy() {
             self.medium.leave(node);
         }
+    }
+
+    /// A frame the operator or the mapping flights put on the air, into
+    /// the log of perimeters in force.
+    fn log_perimeters(&mut self, bytes: &[u8], now: f64) {
+        if crate::fleet::radio::frame_message_id(bytes)
+            != Some(crate::fleet::perimeters::FW_PERIMETER_ID)
+        {
+            return;
+        }
+        let tracker = &self.tracker;
+        let inst = &self.inst;
+        self.perimeter_log
+            .observe(bytes, now, sim_stamp(now), || tracker.zones(inst));
     }
 
     /// Forged (a genuine frame with another signature), replayed (a genuine
@@ -644,6 +677,15 @@ impl World {
                     }
                 }
                 Outgoing::Swarm(bytes) => {
+                    // Only the acknowledgements matter to the log.
+                    if crate::fleet::radio::frame_message_id(&bytes)
+                        == Some(crate::fleet::perimeters::FW_PERIMETER_ACK_ID)
+                    {
+                        let tracker = &self.tracker;
+                        let inst = &self.inst;
+                        self.perimeter_log
+                            .observe(&bytes, now, sim_stamp(now), || tracker.zones(inst));
+                    }
                     let before = self.observer.leader_to_leader;
                     self.observer.observe_sent(&bytes, now, c.swarm_ids());
                     if self.observer.leader_to_leader > before {

@@ -12,9 +12,10 @@
 //! - **Acknowledgement.** Every drone answers with FW_PERIMETER_ACK
 //!   (src/onboard/swarm/ack.rs): the update it holds, and the chunks it
 //!   has of one in progress. Drones are known by their FW_STATUS: a system
-//!   whose status was heard in the last [`LIVE_S`] is live, signed with
-//!   the key or not (a wrong key still sees the fleet, and says that
-//!   nobody holds its update).
+//!   whose status was heard within [`LIVE_S`] of the newest status heard
+//!   is live, signed with the key or not (a wrong key still sees the
+//!   fleet, and says that nobody holds its update); while no status at all
+//!   is heard for [`LIVE_S`], nobody is (and the update is not delivered).
 //! - **Resending.** A round is the chunks some live drone is missing (the
 //!   first round: all of them). [`ROUND_WAIT_S`] after a round's last
 //!   chunk, the next round is what the live drones that do not hold the
@@ -23,8 +24,8 @@
 //!   least one chunk, which asks every drone for its answer again. While
 //!   every live drone holds it, nothing is sent.
 //! - **The end.** Done when every live drone holds the update (after
-//!   listening for at least [`LIVE_S`], with at least one drone heard), or
-//!   when the deadline passes.
+//!   listening for at least [`LISTEN_S`], with at least one drone heard),
+//!   or when the deadline passes.
 //!
 //! Every chunk sent again is signed again ([`Publisher::sign`]), so that a
 //! drone's verifier takes it as new; acknowledgements count only when they
@@ -38,8 +39,13 @@ use crate::link::signing::{Key, SignError, Timestamp, Verifier};
 use crate::link::Deframer;
 use crate::model::mission::NetworkSection;
 
-/// A drone whose FW_STATUS was heard this recently is live, seconds.
-pub const LIVE_S: f64 = 5.0;
+/// A drone whose FW_STATUS was heard within this of the newest status
+/// heard is live, seconds (ten of its statuses).
+pub const LIVE_S: f64 = 10.0;
+
+/// The sender listens at least this long before it judges that every live
+/// drone holds the update, seconds (five statuses of every drone).
+pub const LISTEN_S: f64 = 5.0;
 
 /// How long after a round's last chunk the sender waits for the answers
 /// before the next round, seconds (a drone answers at most every
@@ -171,10 +177,21 @@ impl Delivery {
         self.update
     }
 
+    /// The live drones: heard within [`LIVE_S`] of the newest status
+    /// heard from any, so that a fleet that falls silent at once (the
+    /// sender's socket or the fleet's clock stalled) does not shrink the
+    /// set to nobody; none when no status was heard for [`LIVE_S`] before
+    /// `now`.
     fn live(&self, now: f64) -> impl Iterator<Item = u8> + '_ {
+        let newest = self
+            .heard
+            .values()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        let hearing = now - newest <= LIVE_S;
         self.heard
             .iter()
-            .filter(move |(_, &t)| now - t <= LIVE_S)
+            .filter(move |(_, &t)| hearing && newest - t <= LIVE_S)
             .map(|(&s, _)| s)
     }
 
@@ -209,7 +226,7 @@ impl Delivery {
     }
 
     fn check(&mut self, now: f64) {
-        if self.all_held_s.is_some() || now < self.started_s + LIVE_S {
+        if self.all_held_s.is_some() || now < self.started_s + LISTEN_S {
             return;
         }
         let r = self.report(now);
@@ -291,8 +308,8 @@ impl Delivery {
         };
         next = next.min(self.deadline_s);
         // The first judgement of who holds it.
-        if now < self.started_s + LIVE_S {
-            next = next.min(self.started_s + LIVE_S);
+        if now < self.started_s + LISTEN_S {
+            next = next.min(self.started_s + LISTEN_S);
         }
         next
     }
