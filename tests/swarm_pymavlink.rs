@@ -189,6 +189,24 @@ fn frames() -> Vec<(MavHeader, SwarmMessage)> {
         },
         SwarmMessage::FW_PERIMETER(chunk),
     ));
+    // A drone's answer to that operator: chunks 0, 1 and 9 of 10 held.
+    let mut chunks = [0u8; 32];
+    chunks[0] = 0b11;
+    chunks[1] = 0b10;
+    v.push((
+        MavHeader {
+            system_id: 6,
+            component_id: 191,
+            sequence: 103,
+        },
+        SwarmMessage::FW_PERIMETER_ACK(firewatch::link::dialect::FW_PERIMETER_ACK_DATA {
+            update: 4_000_000_000,
+            held: 3_999_999_999,
+            target_system: 255,
+            target_component: 190,
+            chunks,
+        }),
+    ));
     v
 }
 
@@ -314,6 +332,10 @@ fn pymavlink_and_rust_read_each_others_signed_swarm_frames() {
     assert_eq!(field("FW_PERIMETER", "lat")[0], 351_558_970);
     assert_eq!(field("FW_PERIMETER", "lon")[0], -1_116_765_420);
     assert_eq!(field("FW_PERIMETER", "lon")[29], 0);
+    assert_eq!(field("FW_PERIMETER_ACK", "held"), 3_999_999_999u32);
+    assert_eq!(field("FW_PERIMETER_ACK", "target_system"), 255);
+    assert_eq!(field("FW_PERIMETER_ACK", "chunks")[1], 0b10);
+    assert_eq!(field("FW_PERIMETER_ACK", "chunks")[31], 0);
     assert_eq!(
         field("FW_ROSTER", "members"),
         serde_json::json!([4, 5, 6, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0])
