@@ -253,7 +253,7 @@ impl Companion {
                             t = now,
                             update,
                             from = sender,
-                            vertices = geo::CoordsIter::coords_count(&perimeter),
+                            vertices = crate::link::perimeter::fit::size(&perimeter).0,
                             zones_moved = ?r.moved,
                             station_before = ?before,
                             station_after = ?after,

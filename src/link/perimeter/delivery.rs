@@ -352,3 +352,134 @@ impl Delivery {
         self.check(now);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::link::perimeter::to_chunks;
+    use crate::link::signing::Signer;
+    use crate::link::swarm::SwarmIds;
+    use crate::onboard::swarm::SwarmEndpoint;
+    use geo::{LineString, MultiPolygon, Polygon};
+    use mavlink::MavHeader;
+    use rand::rngs::ChaCha8Rng;
+    use rand::{RngExt, SeedableRng};
+
+    const KEY: [u8; 32] = [7; 32];
+
+    fn fire(n: usize) -> MultiPolygon<f64> {
+        let ring: Vec<(f64, f64)> = (0..n)
+            .map(|i| {
+                let a = i as f64 / n as f64 * std::f64::consts::TAU;
+                (-111.7 + 0.02 * a.cos(), 35.1 + 0.02 * a.sin())
+            })
+            .collect();
+        MultiPolygon::new(vec![Polygon::new(LineString::from(ring), vec![])])
+    }
+
+    fn stamp(t: f64) -> Timestamp {
+        Timestamp::from_units(175_000_000_000_000 + (t * 1e5) as u64)
+    }
+
+    /// `drones` endpoints (system ids 1..) and a delivery of a 300-vertex
+    /// fire from system 255, every frame lost with `loss` on its way to
+    /// each receiver; `silent` drones never answer (a wrong key's). Steps
+    /// of 10 ms to `until`: the report then.
+    fn fly(drones: u8, loss: f64, key: [u8; 32], until: f64) -> (Report, Vec<Option<u32>>) {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let chunks = to_chunks(42, &fire(300)).unwrap();
+        let publisher = Publisher::new(Key::new(key), 255).unwrap();
+        let pacing = Pacing {
+            bit_rate_bps: 64_000.0,
+            share: 0.25,
+        };
+        let mut d = Delivery::new(publisher, Key::new(key), chunks, pacing, 0.0, 60.0);
+        let mut eps: Vec<SwarmEndpoint> = (1..=drones)
+            .map(|s| SwarmEndpoint::new(Key::new(KEY), SwarmIds::new(1), s))
+            .collect();
+        let mut signers: Vec<Signer> = (1..=drones)
+            .map(|s| Signer::new(Key::new(KEY), s))
+            .collect();
+        let mut t = 0.0;
+        let mut next_status = 0.0;
+        while t < until && !d.finished(t) {
+            while let Some(f) = d.poll_transmit(t, stamp(t)).unwrap() {
+                for e in &mut eps {
+                    if !rng.random_bool(loss) {
+                        e.receive(&f, stamp(t));
+                    }
+                }
+            }
+            let status = t >= next_status;
+            if status {
+                next_status += 1.0;
+            }
+            for (i, e) in eps.iter_mut().enumerate() {
+                e.poll_acks(stamp(t));
+                let mut out = Vec::new();
+                while let Some(f) = e.poll_datagram() {
+                    out.push(f);
+                }
+                if status {
+                    let h = MavHeader {
+                        system_id: (i + 1) as _,
+                        component_id: 191,
+                        sequence: 0,
+                    };
+                    let st = SwarmMessage::FW_STATUS(Default::default());
+                    out.push(signers[i].sign(h, &st, stamp(t)).unwrap());
+                }
+                for f in out {
+                    if !rng.random_bool(loss) {
+                        d.handle_datagram(&f, t, stamp(t));
+                    }
+                }
+            }
+            t += 0.01;
+        }
+        (
+            d.report(t),
+            eps.iter().map(|e| e.perimeter_held()).collect(),
+        )
+    }
+
+    #[test]
+    fn every_drone_holds_it_in_one_paced_round_without_loss() {
+        let (r, held) = fly(5, 0.0, KEY, 120.0);
+        assert!(r.delivered(), "{r:?}");
+        assert_eq!(r.holders, vec![1, 2, 3, 4, 5]);
+        assert_eq!(held, vec![Some(42); 5]);
+        assert_eq!((r.rounds, r.frames as usize), (1, r.chunks), "{r:?}");
+        // 10 chunks of 276 bytes at a quarter of 64 kbit/s: 138 ms apart,
+        // judged once the sender listened for LISTEN_S.
+        let after = r.all_held_after_s.unwrap();
+        assert!((LISTEN_S..LISTEN_S + 0.1).contains(&after), "{after}");
+    }
+
+    #[test]
+    fn at_30_percent_loss_it_resends_only_what_is_missing_until_all_hold() {
+        let (r, held) = fly(5, 0.3, KEY, 120.0);
+        assert!(r.delivered(), "{r:?}");
+        assert_eq!(held, vec![Some(42); 5]);
+        assert!(r.rounds > 1, "{r:?}");
+        // Not every chunk every round.
+        assert!((r.frames as usize) < r.rounds as usize * r.chunks, "{r:?}");
+    }
+
+    #[test]
+    fn with_the_wrong_key_nobody_holds_it_by_the_deadline() {
+        let (r, held) = fly(3, 0.0, [8; 32], 120.0);
+        assert!(!r.delivered());
+        assert_eq!(r.live, vec![1, 2, 3], "the fleet is heard");
+        assert!(r.holders.is_empty() && r.missing == vec![1, 2, 3], "{r:?}");
+        assert_eq!(r.verified, 0);
+        assert!(r.unverified > 0);
+        assert_eq!(held, vec![None; 3]);
+        // Every round resent everything (the last cut by the deadline).
+        assert!(
+            r.frames as usize > (r.rounds as usize - 1) * r.chunks,
+            "{r:?}"
+        );
+        assert!(r.rounds > 10, "{r:?}");
+    }
+}
