@@ -113,9 +113,10 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
-/// A smoke test over sockets: the same push into `firewatch run` at 20x,
+/// A smoke test over sockets: the same push into `firewatch run` at 10x,
 /// some 30 simulated seconds in; the command exits 0 once all 27 drones
-/// say they hold it, and the run is stopped there.
+/// say they hold it, and the run is stopped there. A whole mission: it
+/// runs with the others, one at a time (.config/nextest.toml).
 #[test]
 fn over_sockets_the_push_into_a_running_fig3_is_held_by_all_27() {
     let dir = scratch("perimeter-delivery-run");
@@ -133,7 +134,7 @@ fn over_sockets_the_push_into_a_running_fig3_is_held_by_all_27() {
             .arg(&mission_path)
             .arg("--out")
             .arg(&out)
-            .args(["--speedup", "20", "--wall-limit", "120"])
+            .args(["--speedup", "10", "--wall-limit", "120"])
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
@@ -149,7 +150,7 @@ fn over_sockets_the_push_into_a_running_fig3_is_held_by_all_27() {
         std::thread::sleep(Duration::from_millis(50));
     }
     // About 30 simulated seconds in.
-    std::thread::sleep(Duration::from_millis(1500));
+    std::thread::sleep(Duration::from_secs(3));
     let swarm = std::fs::read_to_string(&endpoint).unwrap();
     let push = Command::new(env!("CARGO_BIN_EXE_firewatch"))
         .arg("perimeter")
@@ -159,7 +160,7 @@ fn over_sockets_the_push_into_a_running_fig3_is_held_by_all_27() {
         .arg(out.join("fleet.key"))
         .arg("--mission")
         .arg(&mission_path)
-        .args(["--speedup", "20", "--deadline", "60"])
+        .args(["--speedup", "10", "--deadline", "60"])
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&push.stdout);
