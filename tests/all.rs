@@ -50,6 +50,7 @@ mod onboard;
 mod operating_picture;
 mod orphan;
 mod perimeter;
+mod perimeter_delivery;
 mod perimeter_push;
 mod perimeter_repair;
 mod progress;
