@@ -24,6 +24,7 @@
 mod common;
 
 mod autopilot_adapter;
+mod battery_reserve;
 mod cli;
 mod cli_exit;
 mod emulator_bad_input;

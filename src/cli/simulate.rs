@@ -58,6 +58,10 @@ pub struct SimulateArgs {
     /// mission's `mission.mission_time_s`).
     #[arg(long, allow_negative_numbers = true)]
     time_limit: Option<f64>,
+    /// Fly each mission for this many simulated seconds, covered or not
+    /// (past the followers' endurance: they come home with their reserve).
+    #[arg(long, value_name = "S", conflicts_with = "time_limit", allow_negative_numbers = true)]
+    duration: Option<f64>,
     /// Output directory (refused when it holds another run's files).
     #[arg(long, default_value = "out/simulate")]
     out: PathBuf,
@@ -82,6 +86,8 @@ struct ReplayArgs<'a> {
     faults: Option<&'a str>,
     /// `--time-limit`, as given.
     time_limit: Option<f64>,
+    /// `--duration`, as given.
+    duration: Option<f64>,
 }
 
 /// `None` as "none", else `f(x)`.
@@ -165,6 +171,9 @@ fn summary_text(c: &campaign::Campaign, a: &ReplayArgs, wall_s: f64) -> String {
     }
     if let Some(t) = a.time_limit {
         flags += &format!(" --time-limit {t}");
+    }
+    if let Some(d) = a.duration {
+        flags += &format!(" --duration {d}");
     }
     for seed in &s.replay {
         match (a.mission, &a.incidents) {
@@ -275,13 +284,20 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
             "--time-limit must be > 0, got {limit_s}"
         )));
     }
+    let duration = match a.duration {
+        Some(d) if !(d > 0.0 && d.is_finite()) => {
+            return Err(CliError::Usage(format!("--duration must be > 0, got {d}")));
+        }
+        d => d.map(crate::sim::Span::duration),
+    };
+    let span = duration.unwrap_or_else(|| limit_s.into());
     // Created once there is something to write.
     let mut out = OutDir::claim(&a.out, a.force)?;
     let flights = match &mission {
-        Some(mission) => Flights::Mission { mission, limit_s },
+        Some(mission) => Flights::Mission { mission, span },
         None => Flights::Incidents {
             defects: &defects,
-            limit_s: a.time_limit,
+            span: duration.or_else(|| a.time_limit.map(Into::into)),
         },
     };
     let total = seeds.end - seeds.start;
@@ -351,6 +367,7 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
                 }),
                 faults: a.faults.as_deref(),
                 time_limit: a.time_limit,
+                duration: a.duration,
             },
             wall.elapsed().as_secs_f64()
         )
@@ -360,18 +377,18 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
     if a.report {
         // Its whole report, as `firewatch run` writes it (the mission is
         // deterministic: the same run again).
-        let (mission, seed, limit_s) = match mission {
-            Some(m) => (m, seeds.start, limit_s),
+        let (mission, seed, span) = match mission {
+            Some(m) => (m, seeds.start, span),
             // The incident of the seed, flown as the campaign flew it.
             None => {
                 let m = Incident::generate(seeds.start, &defects).mission()?;
-                let t = a
-                    .time_limit
-                    .unwrap_or_else(|| crate::sim::default_limit_s(&m));
+                let t = duration
+                    .or_else(|| a.time_limit.map(Into::into))
+                    .unwrap_or_else(|| crate::sim::default_limit_s(&m).into());
                 (m, 0, t)
             }
         };
-        let o = crate::sim::simulate(&mission, seed, &plan.faults(&mission, seed), limit_s)
+        let o = crate::sim::simulate(&mission, seed, &plan.faults(&mission, seed), span)
             .map_err(|e| failed(e.into()))?;
         print!("{}", o.report.summary());
         let json = serde_json::to_string_pretty(&o.report).context("report to JSON")?;
@@ -464,6 +481,7 @@ mod tests {
                 incidents: None,
                 faults: Some("30:3:die"),
                 time_limit: None,
+                duration: None,
             },
             1.0,
         );
