@@ -223,19 +223,8 @@ pub fn simulate(
     };
     // A watch of stints outlasts batteries: it is judged by its
     // time-weighted coverage and by its spares, not by its last instant;
-    // so is a mission flown for a duration (it may outlast them too), and
-    // one in which a follower came home before the end (down to its
-    // flight home and its reserve, `fleet.return_reserve`: the paper's
-    // rule lets a follower hold the whole mission on all its battery,
-    // and one far from its pad cannot also fly home with a reserve).
-    let came_home = report.drones.iter().any(|d| {
-        matches!(d.role, Role::Follower(_))
-            && matches!(
-                d.phase,
-                crate::drone::Phase::Returning | crate::drone::Phase::Landed
-            )
-    });
-    if faults.is_empty() && mission.watch_end_s().is_none() && !span.whole && !came_home {
+    // so is a mission flown for a duration (it may outlast them too).
+    if faults.is_empty() && mission.watch_end_s().is_none() && !span.whole {
         // The optimum fills what the fleet can fill (all places when
         // enough followers are eligible).
         let can = centralized.filled();
