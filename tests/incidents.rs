@@ -211,7 +211,7 @@ fn fifty_incidents_break_no_invariant_but_coverage_and_a_failsafe_s_separation()
     let c = campaign::run_flights(
         Flights::Incidents {
             defects: &defects,
-            limit_s: None,
+            span: None,
         },
         0..50,
         &FaultPlan::None,

@@ -66,7 +66,11 @@ pub struct RunArgs {
 /// The wall-time limit that fits `mission` (or a flight of `duration_s`)
 /// at `speedup`: its length in wall time, half as long again, and a minute
 /// for the boot and the end.
-pub(super) fn default_wall_limit_s(mission: &Mission, duration_s: Option<f64>, speedup: f64) -> f64 {
+pub(super) fn default_wall_limit_s(
+    mission: &Mission,
+    duration_s: Option<f64>,
+    speedup: f64,
+) -> f64 {
     duration_s.unwrap_or(mission.mission.mission_time_s) / speedup * WALL_MARGIN + WALL_EXTRA_S
 }
 

@@ -60,7 +60,12 @@ pub struct SimulateArgs {
     time_limit: Option<f64>,
     /// Fly each mission for this many simulated seconds, covered or not
     /// (past the followers' endurance: they come home with their reserve).
-    #[arg(long, value_name = "S", conflicts_with = "time_limit", allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "S",
+        conflicts_with = "time_limit",
+        allow_negative_numbers = true
+    )]
     duration: Option<f64>,
     /// Output directory (refused when it holds another run's files).
     #[arg(long, default_value = "out/simulate")]

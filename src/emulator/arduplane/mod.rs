@@ -169,7 +169,10 @@ impl ArduPlane {
         params.load_defaults(parameters::SITL_DEFAULTS);
         params.put(SYSID_THISMAV, sysid as f32);
         // The battery holds `flight_time_s` of flight (the battery model).
-        params.put(BATT_CAPACITY, Battery::plane_capacity_mah(flight_time_s) as f32);
+        params.put(
+            BATT_CAPACITY,
+            Battery::plane_capacity_mah(flight_time_s) as f32,
+        );
         let mut p = ArduPlane {
             sysid,
             home,
