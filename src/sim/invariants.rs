@@ -13,7 +13,9 @@
 //! - `full-coverage-at-optimum`: without faults, every place covered and
 //!   the flown assignment's distance that of the centralized optimum (not
 //!   for a watch of stints, `fleet.min_stint_s`, whose members leave in
-//!   turn: it is checked as with faults);
+//!   turn, a mission flown for a duration, or one in which a member left
+//!   its place for home before the end, down to its reserve: it is
+//!   checked as with faults);
 //! - `fillable-places-covered`: with faults, at the end at least as many
 //!   places covered as the live, eligible followers can fill (a maximum
 //!   matching of the followers no fault disabled to the places they are

@@ -223,8 +223,18 @@ pub fn simulate(
     };
     // A watch of stints outlasts batteries: it is judged by its
     // time-weighted coverage and by its spares, not by its last instant;
-    // so is a mission flown for a duration (it may outlast them too).
-    if faults.is_empty() && mission.watch_end_s().is_none() && !span.whole {
+    // so is a mission flown for a duration (it may outlast them too), and
+    // one in which a member left its place for home before the end: down
+    // to its flight home and `fleet.return_reserve`, since the paper's
+    // eligibility lets a follower hold the whole mission on all of its
+    // battery (docs/model.md). A member that leaves so is a departure the
+    // mission did not plan, as a fault is.
+    let reserve_return = t.returns.first().map(|r| r.at_s);
+    if faults.is_empty()
+        && mission.watch_end_s().is_none()
+        && !span.whole
+        && reserve_return.is_none()
+    {
         // The optimum fills what the fleet can fill (all places when
         // enough followers are eligible).
         let can = centralized.filled();
