@@ -58,7 +58,8 @@ pub struct Requirement {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_stint_s: Option<f64>,
     /// The speed of the followers' return to launch
-    /// (`fleet.follower_autopilot`'s, [`Autopilot::return_speed_mps`]),
+    /// (`fleet.follower_autopilot`'s, [`Autopilot::return_speed_mps`], or
+    /// the slowest of the roster's followers' autopilots),
     /// m/s: a follower's flight home is reckoned at it or at its cruise
     /// speed, whichever is lower; none: at its cruise speed. Eligibility
     /// reckons with it only in a watch of stints (the paper's rule has no
@@ -116,7 +117,18 @@ impl Requirement {
             resources,
             mission_time_s: mission.mission.mission_time_s,
             min_stint_s: mission.fleet.min_stint_s,
-            return_speed_mps: Some(mission.fleet.follower_autopilot.return_speed_mps()),
+            // The slowest return of the followers' autopilots (a roster may
+            // mix ArduCopter's 10 m/s with PX4's 5 m/s): the same rule on
+            // every drone, and never an underestimate of a flight home.
+            return_speed_mps: Some(
+                mission
+                    .fleet
+                    .roster_followers()
+                    .map(|d| d.autopilot.unwrap_or(mission.fleet.follower_autopilot))
+                    .map(|a| a.return_speed_mps())
+                    .reduce(f64::min)
+                    .unwrap_or(mission.fleet.follower_autopilot.return_speed_mps()),
+            ),
             return_reserve: mission.fleet.return_reserve,
         }
     }
