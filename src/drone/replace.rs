@@ -417,8 +417,11 @@ impl Drone {
 
 /// Seconds a return takes besides the flight home and the descent: out of
 /// the circle, the autopilot's loiter over home before it lands
-/// (ArduCopter's RTL_LOIT_TIME 5 s), a margin for the wind.
-pub const RETURN_MARGIN_S: f64 = 30.0;
+/// (ArduCopter's RTL_LOIT_TIME 5 s), the wait for clearance at the start
+/// (`crate::drone::clearance`: a fresh status from every drone, and a turn
+/// behind a return or a launch in its way; 24 s in generated incident 7),
+/// a margin for the wind.
+pub const RETURN_MARGIN_S: f64 = 60.0;
 
 /// Seconds a multicopter's return takes besides its flight home from
 /// `alt_m` above it: the descent over its pad, ArduCopter's RTL from
