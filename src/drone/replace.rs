@@ -370,7 +370,9 @@ impl Drone {
     /// ([`super::succession`]). Its full battery is the flight time the
     /// reported charge's rate of fall gives (the drone knows no endurance
     /// of its own); its flight home, from where it is to its home
-    /// (HOME_POSITION) at its ground speed. It stops leading at once: no
+    /// (HOME_POSITION): a plane's at its ground speed, a multicopter's at
+    /// its autopilot's RTL speed and with its descent ([`descent_s`]), as
+    /// a member's. It stops leading at once: no
     /// roster, no round. True when it left.
     fn leader_leaves_if_low(
         &mut self,
@@ -392,7 +394,18 @@ impl Drone {
             return false;
         };
         let home_m = (pos - self.origin.to_local(home.lat, home.lon)).norm();
-        let home_s = home_m / p.ground_speed().max(LEADER_HOME_MIN_MPS) + RETURN_MARGIN_S;
+        // A multicopter leader flies home at its autopilot's RTL speed
+        // (PX4's MPC_XY_CRUISE 5 m/s, ArduCopter's WPNAV_SPEED 10 m/s), a
+        // plane at its ground speed.
+        use crate::autopilot::Family;
+        use crate::model::mission::Autopilot;
+        let home_s = match vehicle.family {
+            Some(Family::Px4) => home_m / Autopilot::Px4.return_speed_mps() + descent_s(p.rel_alt_m),
+            Some(Family::ArduCopter) => {
+                home_m / Autopilot::Arducopter.return_speed_mps() + descent_s(p.rel_alt_m)
+            }
+            _ => home_m / p.ground_speed().max(LEADER_HOME_MIN_MPS) + RETURN_MARGIN_S,
+        };
         let reserve_s = co.requirement.return_reserve * full_s;
         if left_s > home_s + reserve_s {
             return false;
