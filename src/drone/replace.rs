@@ -400,7 +400,9 @@ impl Drone {
         use crate::autopilot::Family;
         use crate::model::mission::Autopilot;
         let home_s = match vehicle.family {
-            Some(Family::Px4) => home_m / Autopilot::Px4.return_speed_mps() + descent_s(p.rel_alt_m),
+            Some(Family::Px4) => {
+                home_m / Autopilot::Px4.return_speed_mps() + descent_s(p.rel_alt_m)
+            }
             Some(Family::ArduCopter) => {
                 home_m / Autopilot::Arducopter.return_speed_mps() + descent_s(p.rel_alt_m)
             }

@@ -197,3 +197,44 @@ fn what_another_drone_holds_keeps_a_crossing_transit_on_its_hover() {
     sim.exchange(6.0);
     assert!(sim.poll(6.0).iter().any(|(i, _)| *i == 0));
 }
+
+#[test]
+fn a_return_behind_another_on_converging_tracks_flies_home_in_the_low_band() {
+    // Pads 50 m apart; drone 0 returns from 1 km north-east to the west
+    // pad, drone 1 from 1 km north-west to the east pad, both in the 25 m
+    // return band: their tracks cross over the staging area.
+    let mut sim = Sim::new(&[Vec2::new(0.0, 0.0), Vec2::new(50.0, 0.0)]);
+    for (i, x) in [(0, 750.0), (1, -700.0)] {
+        let d = &mut sim.drones[i];
+        d.2 = Point::new(Vec2::new(x, 700.0), 40.0);
+        d.1 = Clearance::new(d.0, SEP)
+            .with_detours(vec![25.0, 40.0])
+            .with_low_return(Some(10.0));
+    }
+    let back = Intent::Return { alt_m: 25.0 };
+    sim.drones[0].1.ask(back, 0.0);
+    sim.exchange(0.0);
+    sim.poll(0.0);
+    sim.exchange(2.0);
+    let c = sim.poll(2.0);
+    assert_eq!(c, [(0, back)], "drone 0 asked first and is cleared");
+    // Drone 1 asks for the same band: drone 0's return is in its way.
+    sim.drones[1].1.ask(back, 2.0);
+    let mut got = None;
+    for k in 0..40 {
+        let now = 2.5 + k as f64 * 0.5;
+        sim.exchange(now);
+        if let Some((_, intent)) = sim.poll(now).into_iter().find(|(i, _)| *i == 1) {
+            got = Some((now, intent));
+            break;
+        }
+        sim.assert_apart();
+    }
+    let (at, intent) = got.expect("drone 1 cleared while drone 0 still flies home");
+    assert_eq!(intent, Intent::Return { alt_m: 10.0 }, "at {at} s");
+    assert!(
+        at >= 2.0 + DETOUR_AFTER_S,
+        "after its own band waited: {at}"
+    );
+    sim.assert_apart();
+}
