@@ -40,7 +40,6 @@ fn synthetic(coalitions: usize, sectors: usize, followers: usize, seed: u64) -> 
         mission_time_s: 900.0,
         min_stint_s: None,
         return_speed_mps: None,
-        return_reserve: 0.25,
     };
     let centres: Vec<Vec2> = (0..coalitions).map(|_| pt()).collect();
     let followers = (0..followers)

@@ -24,7 +24,6 @@
 mod common;
 
 mod autopilot_adapter;
-mod battery_reserve;
 mod cli;
 mod cli_exit;
 mod emulator_bad_input;

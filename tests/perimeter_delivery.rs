@@ -71,7 +71,7 @@ fn fly(mission: &Mission, push: bool) -> (Option<PushRecord>, Option<f64>, Optio
         w.operator.push(30.0, p);
     }
     let limit = mission.mission.mission_time_s;
-    while w.step(limit.into()) {}
+    while w.step(limit) {}
     assert!(!w.operator.busy(), "the push ended by {} s", w.now());
     let t = w.tracker();
     (w.operator.records.first().cloned(), t.formed_at, t.full_at)

@@ -63,7 +63,6 @@ fn instance(s: &Small) -> Instance {
         mission_time_s: 300.0,
         min_stint_s: None,
         return_speed_mps: None,
-        return_reserve: 0.25,
     };
     let centres: Vec<Vec2> = s
         .coalitions
@@ -270,7 +269,6 @@ fn global_at_a_thousand_followers_costs_at_most_50_frames_each() {
         mission_time_s: 900.0,
         min_stint_s: None,
         return_speed_mps: None,
-        return_reserve: 0.25,
     };
     let origin = GeoOrigin {
         lat: 35.0,

@@ -290,10 +290,6 @@ fn a_drone_on_a_real_endpoint_is_flown_by_its_companion() {
         .port()
         .min(65_000 - 100);
     let home = format!("{lat},{lon},{}", scenario.origin.alt_m);
-    // Its battery as the roster has it (without `--flight-time` the
-    // emulator flies SITL's 3300 mAh pack: a copter's 7 minutes, too
-    // short for the mission, and the companion would judge it so).
-    let flight_time = scenario.followers[6].flight_time_s.to_string();
     let mut real = Command::new(env!("CARGO_BIN_EXE_firewatch"))
         .args([
             "emulate",
@@ -305,7 +301,6 @@ fn a_drone_on_a_real_endpoint_is_flown_by_its_companion() {
             SPEEDUP,
         ])
         .args(["--home", &home, "--base-port", &port.to_string()])
-        .args(["--flight-time", &flight_time])
         .stdout(std::process::Stdio::null())
         .spawn()
         .unwrap();

@@ -26,58 +26,6 @@ pub const POSITION_STALE_S: f64 = 2.0;
 const TEXTS_KEPT: usize = 16;
 /// A STATUSTEXT explains a refusal that came this close to it, seconds.
 const EXPLAINS_WITHIN_S: f64 = 1.5;
-/// Seconds of battery reports the rate of fall of the remaining charge is
-/// reckoned over ([`BatteryTrend`]).
-pub const BATTERY_TREND_S: f64 = 90.0;
-/// The shortest span of reports a rate of fall is reckoned from, seconds:
-/// two whole-percent steps closer than this say little.
-pub const BATTERY_TREND_MIN_S: f64 = 10.0;
-
-/// The remaining charge as the autopilot reported it (BATTERY_STATUS or
-/// SYS_STATUS `battery_remaining`, whole percent) over the last
-/// [`BATTERY_TREND_S`]: when each new percentage was first heard. Its rate
-/// of fall is the vehicle's drain as it is, whatever the roster says of its
-/// endurance: ArduPilot's BATT_MONITOR 4 counts the current drawn against
-/// BATT_CAPACITY, and on SITL with the default 3300 mAh a copter hovers
-/// about 7 minutes, whatever endurance the mission gave it.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct BatteryTrend {
-    /// (arrival, percent) at each change of the reported percentage,
-    /// oldest first.
-    steps: VecDeque<(f64, f64)>,
-}
-
-impl BatteryTrend {
-    /// The autopilot reported `pct` at `now`.
-    pub fn note(&mut self, pct: f64, now: f64) {
-        match self.steps.back() {
-            Some(&(_, p)) if p == pct => return,
-            // A fresh battery (or a charge set by hand): a new trend.
-            Some(&(_, p)) if pct > p => self.steps.clear(),
-            _ => {}
-        }
-        self.steps.push_back((now, pct));
-        // Keep the step at the start of the window and those after it.
-        while self.steps.len() > 2 && now - self.steps[1].0 >= BATTERY_TREND_S {
-            self.steps.pop_front();
-        }
-    }
-
-    /// The rate of fall at `now`, percent per second: from the first step
-    /// of the window to the last; no faster than one more percent would
-    /// have fallen by `now` (a vehicle that stopped drawing, landed, has a
-    /// rate that fades). None before two steps [`BATTERY_TREND_MIN_S`]
-    /// apart, or when nothing falls.
-    pub fn fall_pct_per_s(&self, now: f64) -> Option<f64> {
-        let (&(t0, p0), &(t1, p1)) = (self.steps.front()?, self.steps.back()?);
-        if t1 - t0 < BATTERY_TREND_MIN_S || p0 <= p1 {
-            return None;
-        }
-        let measured = (p0 - p1) / (t1 - t0);
-        let bound = (p0 - p1 + 1.0) / (now - t0).max(t1 - t0);
-        Some(measured.min(bound)).filter(|r| *r > 1e-6)
-    }
-}
 
 /// A position report (GLOBAL_POSITION_INT).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -173,11 +121,6 @@ pub struct VehicleState {
     /// The autopilot's own estimate of the flight time left, seconds
     /// (BATTERY_STATUS `time_remaining`; 0 there means not computed).
     pub battery_time_remaining_s: Option<f64>,
-    /// The reported charge over the last [`BATTERY_TREND_S`].
-    pub battery_trend: BatteryTrend,
-    /// Its rate of fall at the last battery report, percent per second
-    /// ([`BatteryTrend::fall_pct_per_s`]).
-    pub battery_fall_pct_per_s: Option<f64>,
     /// The last position report.
     pub position: Option<Position>,
     /// EXTENDED_SYS_STATE landed state.
@@ -231,41 +174,16 @@ impl VehicleState {
             .map(|t| t.text.as_str())
     }
 
-    /// The flight time of a full battery as the vehicle drains it now,
-    /// seconds: 100 % over the reported charge's rate of fall
-    /// ([`BatteryTrend`]), or `full_s` (the roster's endurance) when that
-    /// is less or there is no rate yet; None with neither.
-    pub fn full_flight_time_s(&self, full_s: Option<f64>) -> Option<f64> {
-        let by_rate = self.battery_fall_pct_per_s.map(|r| 100.0 / r);
-        match (full_s, by_rate) {
-            (Some(f), Some(r)) => Some(f.min(r)),
-            (f, r) => f.or(r),
-        }
-    }
-
     /// Flight time left, seconds, for a vehicle that flies `full_s` on a
-    /// full battery: the remaining percentage of it, of the flight time
-    /// the reported charge's rate of fall gives when that is less
-    /// ([`VehicleState::full_flight_time_s`]), or the autopilot's own
-    /// `time_remaining` when it sends one and that is less still
-    /// (ArduPilot computes it from the current drawn; on the ground it is
-    /// long).
+    /// full battery: the remaining percentage of it, or the autopilot's own
+    /// `time_remaining` when it sends one and that is less (ArduPilot
+    /// computes it from the current drawn; on the ground it is long).
     pub fn flight_time_left_s(&self, full_s: f64) -> Option<f64> {
-        let full = self.full_flight_time_s(Some(full_s)).unwrap_or(full_s);
-        let by_charge = self.battery_pct? / 100.0 * full;
+        let by_charge = self.battery_pct? / 100.0 * full_s;
         Some(match self.battery_time_remaining_s {
             Some(t) => by_charge.min(t),
             None => by_charge,
         })
-    }
-
-    /// A battery percentage reported at `now`.
-    fn battery_reported(&mut self, pct: Option<f64>, now: f64) {
-        self.battery_pct = pct;
-        if let Some(p) = pct {
-            self.battery_trend.note(p, now);
-        }
-        self.battery_fall_pct_per_s = self.battery_trend.fall_pct_per_s(now);
     }
 
     /// Where the vehicle is now: HOME_POSITION while on the ground (the
@@ -357,10 +275,8 @@ impl VehicleState {
                     (false, _) => None,
                 };
                 if !self.battery_status_seen {
-                    self.battery_reported(
-                        (s.battery_remaining >= 0).then_some(s.battery_remaining as f64),
-                        now,
-                    );
+                    self.battery_pct =
+                        (s.battery_remaining >= 0).then_some(s.battery_remaining as f64);
                     self.battery_v = (s.voltage_battery != u16::MAX)
                         .then_some(s.voltage_battery as f64 / 1000.0);
                 }
@@ -368,10 +284,7 @@ impl VehicleState {
             MavMessage::BATTERY_STATUS(b) if b.id == 0 => {
                 use mavlink::dialects::ardupilotmega::MavBatteryChargeState as C;
                 self.battery_status_seen = true;
-                self.battery_reported(
-                    (b.battery_remaining >= 0).then_some(b.battery_remaining as f64),
-                    now,
-                );
+                self.battery_pct = (b.battery_remaining >= 0).then_some(b.battery_remaining as f64);
                 self.battery_time_remaining_s =
                     (b.time_remaining > 0).then_some(b.time_remaining as f64);
                 self.battery_v =
@@ -572,53 +485,6 @@ mod tests {
             20.0,
         );
         assert_eq!(s.reason_near(20.3), Some("Mode change failed"));
-    }
-
-    fn battery(pct: i8, time_remaining: i32) -> MavMessage {
-        MavMessage::BATTERY_STATUS(apm::BATTERY_STATUS_DATA {
-            battery_remaining: pct,
-            time_remaining,
-            ..Default::default()
-        })
-    }
-
-    #[test]
-    fn the_flight_time_left_follows_the_reported_charge_as_it_falls() {
-        // A copter as ArduCopter SITL flies one with its default 3300 mAh:
-        // a percent every 4.2 s (a hover of 7 minutes), BATTERY_STATUS at
-        // 1 Hz; the roster says 20 minutes.
-        let mut s = VehicleState::default();
-        let full_s = 1200.0;
-        s.update(&battery(100, 0), 0.0);
-        assert_eq!(s.flight_time_left_s(full_s), Some(1200.0), "no rate yet");
-        assert_eq!(s.full_flight_time_s(None), None);
-        for t in 1..=210 {
-            let pct = 100 - (t as f64 / 4.2).floor() as i8;
-            s.update(&battery(pct, 0), t as f64);
-        }
-        assert_eq!(s.battery_pct, Some(50.0));
-        let full = s.full_flight_time_s(Some(full_s)).unwrap();
-        assert!((full - 420.0).abs() < 10.0, "{full}");
-        let left = s.flight_time_left_s(full_s).unwrap();
-        assert!(
-            (left - 210.0).abs() < 5.0,
-            "half of 7 minutes, not of 20: {left}"
-        );
-        // The roster's endurance when it is the lower.
-        assert_eq!(s.full_flight_time_s(Some(300.0)), Some(300.0));
-        assert_eq!(s.flight_time_left_s(300.0), Some(150.0));
-        // The autopilot's own estimate when lower still.
-        s.update(&battery(50, 120), 211.0);
-        assert_eq!(s.flight_time_left_s(full_s), Some(120.0));
-        // Landed, nothing falls: the rate fades.
-        s.update(&battery(50, 0), 2000.0);
-        let fading = s.battery_fall_pct_per_s.unwrap();
-        assert!(fading < 0.02, "{fading}");
-        assert_eq!(s.full_flight_time_s(Some(full_s)), Some(full_s));
-        // A fresh battery starts a new trend.
-        s.update(&battery(100, 0), 2100.0);
-        assert_eq!(s.battery_fall_pct_per_s, None);
-        assert_eq!(s.flight_time_left_s(full_s), Some(1200.0));
     }
 
     #[test]

@@ -55,12 +55,9 @@ pub struct EmulateArgs {
     /// mission.
     #[arg(long)]
     udp: bool,
-    /// Battery flight time, seconds: the capacity is sized so that a hover
-    /// (a plane: level flight) lasts it. Default: SITL's BATT_CAPACITY of
-    /// 3300 mAh (a copter's hover of 423 s, a plane's level flight of
-    /// 1173 s).
-    #[arg(long, allow_negative_numbers = true)]
-    flight_time: Option<f64>,
+    /// Battery flight time, seconds.
+    #[arg(long, default_value_t = 1200.0, allow_negative_numbers = true)]
+    flight_time: f64,
     /// Boot timeline: strict (default: as the autopilots boot on SITL, e.g.
     /// ArduCopter arms in GUIDED about 38 s after boot) or quick (a position
     /// estimate after 3 s, for experiments). Also `fleet.emulator_boot` in a
@@ -131,17 +128,10 @@ pub(super) fn run(a: EmulateArgs) -> Result<(), CliError> {
             a.speedup
         )));
     }
-    let flight_time = a.flight_time.unwrap_or_else(|| {
-        use crate::emulator::battery::{Airframe, Battery, SITL_CAPACITY_MAH};
-        let airframe = match a.profile {
-            Profile::Arduplane => Airframe::Plane,
-            _ => Airframe::Copter,
-        };
-        Battery::flight_time_s(airframe, SITL_CAPACITY_MAH)
-    });
-    if !(flight_time > 0.0 && flight_time.is_finite()) {
+    if !(a.flight_time > 0.0 && a.flight_time.is_finite()) {
         return Err(CliError::Usage(format!(
-            "--flight-time must be > 0 seconds, got {flight_time}"
+            "--flight-time must be > 0 seconds, got {}",
+            a.flight_time
         )));
     }
     let mut params = Vec::new();
@@ -179,7 +169,7 @@ pub(super) fn run(a: EmulateArgs) -> Result<(), CliError> {
                     instance,
                     profile: a.profile,
                     home,
-                    flight_time_s: flight_time,
+                    flight_time_s: a.flight_time,
                     charge: 1.0,
                     turnaround_s: None,
                 }],
@@ -188,7 +178,7 @@ pub(super) fn run(a: EmulateArgs) -> Result<(), CliError> {
                 EmulatorBoot::Strict,
             ),
             None => (
-                row(a.vehicles, a.profile, home, a.spacing, flight_time),
+                row(a.vehicles, a.profile, home, a.spacing, a.flight_time),
                 Vec::new(),
                 false,
                 EmulatorBoot::Strict,

@@ -60,20 +60,12 @@ pub struct RunArgs {
     processes: bool,
     #[command(flatten)]
     picture: super::cot::PictureArgs,
-    /// Fly the mission for this many simulated seconds, covered or not.
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
-    duration: Option<f64>,
 }
 
-/// The wall-time limit that fits `mission` (or a flight of `duration_s`)
-/// at `speedup`: its length in wall time, half as long again, and a minute
-/// for the boot and the end.
-pub(super) fn default_wall_limit_s(
-    mission: &Mission,
-    duration_s: Option<f64>,
-    speedup: f64,
-) -> f64 {
-    duration_s.unwrap_or(mission.mission.mission_time_s) / speedup * WALL_MARGIN + WALL_EXTRA_S
+/// The wall-time limit that fits `mission` at `speedup`: its length in
+/// wall time, half as long again, and a minute for the boot and the end.
+pub(super) fn default_wall_limit_s(mission: &Mission, speedup: f64) -> f64 {
+    mission.mission.mission_time_s / speedup * WALL_MARGIN + WALL_EXTRA_S
 }
 
 /// The default wall-time limit's factor on the mission's own length.
@@ -91,12 +83,9 @@ pub(super) fn run_cmd(a: RunArgs) -> Result<(), CliError> {
             "--speedup must be > 0, got {speedup}"
         )));
     }
-    if let Some(d) = a.duration.filter(|d| !(*d > 0.0 && d.is_finite())) {
-        return Err(CliError::Usage(format!("--duration must be > 0, got {d}")));
-    }
     let wall_limit_s = a
         .wall_limit
-        .unwrap_or_else(|| default_wall_limit_s(&mission, a.duration, speedup));
+        .unwrap_or_else(|| default_wall_limit_s(&mission, speedup));
     if !(wall_limit_s > 0.0 && wall_limit_s.is_finite()) {
         return Err(CliError::Usage(format!(
             "--wall-limit must be > 0 seconds, got {wall_limit_s}"
@@ -133,7 +122,6 @@ pub(super) fn run_cmd(a: RunArgs) -> Result<(), CliError> {
         out: a.out.clone(),
         wall_limit_s,
         goal: Some(goal),
-        duration_s: a.duration,
         flight: Flight::from_mission(&mission),
         processes: match a.processes {
             true => Some(crate::fleet::processes::Processes {
@@ -327,9 +315,7 @@ mod tests {
         ));
         let m = Mission::load(path).unwrap();
         // 7,200 s at 10x: 720 s, x 1.5, + 60 s.
-        assert_eq!(default_wall_limit_s(&m, None, 10.0), 1140.0);
-        assert_eq!(default_wall_limit_s(&m, None, 20.0), 600.0);
-        // A flight of 3,600 s at 20x: 180 s, x 1.5, + 60 s.
-        assert_eq!(default_wall_limit_s(&m, Some(3600.0), 20.0), 330.0);
+        assert_eq!(default_wall_limit_s(&m, 10.0), 1140.0);
+        assert_eq!(default_wall_limit_s(&m, 20.0), 600.0);
     }
 }

@@ -59,15 +59,6 @@ pub struct SimulateArgs {
     /// mission's `mission.mission_time_s`).
     #[arg(long, allow_negative_numbers = true)]
     time_limit: Option<f64>,
-    /// Fly each mission for this many simulated seconds, covered or not
-    /// (past the followers' endurance: they come home with their reserve).
-    #[arg(
-        long,
-        value_name = "S",
-        conflicts_with = "time_limit",
-        allow_negative_numbers = true
-    )]
-    duration: Option<f64>,
     /// Output directory (refused when it holds another run's files).
     #[arg(long, default_value = "out/simulate")]
     out: PathBuf,
@@ -92,8 +83,6 @@ struct ReplayArgs<'a> {
     faults: Option<&'a str>,
     /// `--time-limit`, as given.
     time_limit: Option<f64>,
-    /// `--duration`, as given.
-    duration: Option<f64>,
 }
 
 /// `None` as "none", else `f(x)`.
@@ -177,9 +166,6 @@ fn summary_text(c: &campaign::Campaign, a: &ReplayArgs, wall_s: f64) -> String {
     }
     if let Some(t) = a.time_limit {
         flags += &format!(" --time-limit {t}");
-    }
-    if let Some(d) = a.duration {
-        flags += &format!(" --duration {d}");
     }
     for seed in &s.replay {
         match (a.mission, &a.incidents) {
@@ -290,20 +276,13 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
             "--time-limit must be > 0, got {limit_s}"
         )));
     }
-    let duration = match a.duration {
-        Some(d) if !(d > 0.0 && d.is_finite()) => {
-            return Err(CliError::Usage(format!("--duration must be > 0, got {d}")));
-        }
-        d => d.map(crate::sim::Span::duration),
-    };
-    let span = duration.unwrap_or_else(|| limit_s.into());
     // Created once there is something to write.
     let mut out = OutDir::claim(&a.out, a.force)?;
     let flights = match &mission {
-        Some(mission) => Flights::Mission { mission, span },
+        Some(mission) => Flights::Mission { mission, limit_s },
         None => Flights::Incidents {
             defects: &defects,
-            span: duration.or_else(|| a.time_limit.map(Into::into)),
+            limit_s: a.time_limit,
         },
     };
     let total = seeds.end - seeds.start;
@@ -373,7 +352,6 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
                 }),
                 faults: a.faults.as_deref(),
                 time_limit: a.time_limit,
-                duration: a.duration,
             },
             wall.elapsed().as_secs_f64()
         )
@@ -383,18 +361,18 @@ pub(super) fn run(a: SimulateArgs) -> Result<(), CliError> {
     if a.report {
         // Its whole report, as `firewatch run` writes it (the mission is
         // deterministic: the same run again).
-        let (mission, seed, span) = match mission {
-            Some(m) => (m, seeds.start, span),
+        let (mission, seed, limit_s) = match mission {
+            Some(m) => (m, seeds.start, limit_s),
             // The incident of the seed, flown as the campaign flew it.
             None => {
                 let m = Incident::generate(seeds.start, &defects).mission()?;
-                let t = duration
-                    .or_else(|| a.time_limit.map(Into::into))
-                    .unwrap_or_else(|| crate::sim::default_limit_s(&m).into());
+                let t = a
+                    .time_limit
+                    .unwrap_or_else(|| crate::sim::default_limit_s(&m));
                 (m, 0, t)
             }
         };
-        let o = crate::sim::simulate(&mission, seed, &plan.faults(&mission, seed), span)
+        let o = crate::sim::simulate(&mission, seed, &plan.faults(&mission, seed), limit_s)
             .map_err(|e| failed(e.into()))?;
         print!("{}", o.report.summary());
         let json = serde_json::to_string_pretty(&o.report).context("report to JSON")?;
@@ -487,7 +465,6 @@ mod tests {
                 incidents: None,
                 faults: Some("30:3:die"),
                 time_limit: None,
-                duration: None,
             },
             1.0,
         );

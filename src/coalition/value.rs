@@ -13,16 +13,14 @@ use serde::{Deserialize, Serialize};
 use crate::model::mission::Mission;
 use crate::model::{Follower, Vec2};
 
-/// The default share of a drone's full flight time it keeps when it comes
-/// home, beyond its flight home (`fleet.return_reserve`,
-/// [`Requirement::return_reserve`]): above the autopilots' low-battery
-/// failsafes (ArduCopter's BATT_LOW_MAH or BATT_LOW_TIMER set by the
-/// mission, PX4's BAT_LOW_THR 15 %; the emulator's 20 %).
+/// The share of a follower's full flight time it keeps when it comes home
+/// from a stint, beyond its flight home: above the autopilots'
+/// low-battery failsafes (ArduCopter's BATT_LOW_MAH or BATT_LOW_TIMER set
+/// by the mission, PX4's BAT_LOW_THR 15 %; the emulator's 20 %). A member
+/// leaves its sector with this much besides its flight home
+/// (`drone::replace`), and a follower is eligible for a stint only if it
+/// can fly out, hold the stint and come home with it.
 pub const RETURN_RESERVE: f64 = 0.25;
-
-fn default_return_reserve() -> f64 {
-    RETURN_RESERVE
-}
 
 /// Penalty of an insufficient resource (`gamma(x) = -L` for `x < 1`).
 pub const PENALTY_L: f64 = 1e6;
@@ -42,7 +40,7 @@ pub fn gamma(x: f64) -> f64 {
 }
 
 /// What a coalition region needs.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Requirement {
     /// `P_k`: element-wise maximum of the tasks' property needs.
     pub properties: Vec<f64>,
@@ -57,40 +55,14 @@ pub struct Requirement {
     /// the paper's rule, the whole mission.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_stint_s: Option<f64>,
-    /// The speed of the followers' return to launch
-    /// (`fleet.follower_autopilot`'s, [`Autopilot::return_speed_mps`], or
-    /// the slowest of the roster's followers' autopilots),
+    /// In a watch of stints, the speed of the followers' return to launch
+    /// (`fleet.follower_autopilot`'s, [`Autopilot::return_speed_mps`]),
     /// m/s: a follower's flight home is reckoned at it or at its cruise
-    /// speed, whichever is lower; none: at its cruise speed. Eligibility
-    /// reckons with it only in a watch of stints (the paper's rule has no
-    /// flight home).
+    /// speed, whichever is lower; none: at its cruise speed.
     ///
     /// [`Autopilot::return_speed_mps`]: crate::model::mission::Autopilot::return_speed_mps
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub return_speed_mps: Option<f64>,
-    /// The share of a full battery a drone keeps when it comes home,
-    /// beyond its flight home (`fleet.return_reserve`): a member down to
-    /// its flight home and this reserve leaves its station
-    /// (`drone::replace`), in every mission; in a watch of stints a
-    /// follower is eligible only if it can fly out, hold the stint and
-    /// come home with it.
-    #[serde(default = "default_return_reserve")]
-    pub return_reserve: f64,
-}
-
-impl Default for Requirement {
-    /// Nothing needed, no time on station, the paper's rule, the default
-    /// reserve.
-    fn default() -> Requirement {
-        Requirement {
-            properties: Vec::new(),
-            resources: Vec::new(),
-            mission_time_s: 0.0,
-            min_stint_s: None,
-            return_speed_mps: None,
-            return_reserve: RETURN_RESERVE,
-        }
-    }
 }
 
 impl Requirement {
@@ -117,19 +89,10 @@ impl Requirement {
             resources,
             mission_time_s: mission.mission.mission_time_s,
             min_stint_s: mission.fleet.min_stint_s,
-            // The slowest return of the followers' autopilots (a roster may
-            // mix ArduCopter's 10 m/s with PX4's 5 m/s): the same rule on
-            // every drone, and never an underestimate of a flight home.
-            return_speed_mps: Some(
-                mission
-                    .fleet
-                    .roster_followers()
-                    .map(|d| d.autopilot.unwrap_or(mission.fleet.follower_autopilot))
-                    .map(|a| a.return_speed_mps())
-                    .reduce(f64::min)
-                    .unwrap_or(mission.fleet.follower_autopilot.return_speed_mps()),
-            ),
-            return_reserve: mission.fleet.return_reserve,
+            return_speed_mps: mission
+                .fleet
+                .min_stint_s
+                .map(|_| mission.fleet.follower_autopilot.return_speed_mps()),
         }
     }
 
@@ -152,7 +115,7 @@ impl Requirement {
     /// True when the follower can fly to `centre` and still stay on station
     /// for [`Requirement::on_station_s`] (the paper's `d_jk <= D`: the whole
     /// mission); in a watch of stints, and then fly home and land with
-    /// [`Requirement::return_reserve`] of its flight time left.
+    /// [`RETURN_RESERVE`] of its flight time left.
     pub fn reachable(&self, pos: Vec2, speed_mps: f64, flight_time_s: f64, centre: Vec2) -> bool {
         let d = (centre - pos).norm();
         let out_s = d / speed_mps;
@@ -162,7 +125,7 @@ impl Requirement {
                 out_s
                     + self.on_station_s()
                     + self.home_s(d, speed_mps)
-                    + self.return_reserve * flight_time_s
+                    + RETURN_RESERVE * flight_time_s
                     <= flight_time_s
             }
         }
@@ -250,7 +213,6 @@ mod tests {
             mission_time_s: 900.0,
             min_stint_s: None,
             return_speed_mps: None,
-            return_reserve: RETURN_RESERVE,
         };
         let at = Vec2::new(0.0, 0.0);
         // 3000 m at 10 m/s is 300 s; 300 + 900 = 1200.

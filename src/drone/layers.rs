@@ -153,15 +153,6 @@ pub fn return_alt_m(flight: &Flight) -> Option<f64> {
     (alt >= RETURN_BAND_MIN_M).then_some(alt)
 }
 
-/// The low return band, a separation under the return band, where a
-/// return another return keeps waiting may fly home instead
-/// ([`crate::drone::clearance::Clearance::with_low_return`]); `None` when
-/// that is below [`RETURN_BAND_MIN_M`].
-pub fn low_return_alt_m(flight: &Flight) -> Option<f64> {
-    let alt = return_alt_m(flight)? - flight.separation_m;
-    (alt >= RETURN_BAND_MIN_M).then_some(alt)
-}
-
 /// How a drone of `role` that leaves its station in flight goes home: a
 /// follower in the return band ([`return_alt_m`]), a leader (or a follower
 /// without a return band) with RTL.

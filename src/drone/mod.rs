@@ -406,8 +406,10 @@ impl Drone {
         if self.rejoin_if_recharged(vehicle, now) {
             return true;
         }
-        if let Some((lat, lon)) = vehicle.where_now(now.secs()) {
-            self.leave_if_low(vehicle, self.origin.to_local(lat, lon), now);
+        if let (Some(full), Some((lat, lon))) = (self.endurance_s, vehicle.where_now(now.secs())) {
+            if let Some(left) = vehicle.flight_time_left_s(full) {
+                self.leave_if_low(left, self.origin.to_local(lat, lon), now);
+            }
         }
         let (Machinery::Follower(m), Some(full), None) =
             (&mut self.machine, self.endurance_s, self.station)
@@ -571,13 +573,8 @@ impl Drone {
             let busy = |j: usize, s: usize, r: &replace::Roster| {
                 r.reliefs.contains_key(&s) || r.reliefs.values().any(|x| x.recruit == Some(j))
             };
-            let sectors = transit::sectors(&self.coalitions, co.id);
-            let descent = |sector: usize| {
-                replace::descent_s(layers::follower_alt_m(&self.flight, co.id, sector, sectors))
-            };
             let wanted = roster.members.iter().find(|&(&j, m)| {
-                !busy(j, m.sector, roster)
-                    && replace::relief_due(co, &self.pads, j, m, descent(m.sector), now)
+                !busy(j, m.sector, roster) && replace::relief_due(co, &self.pads, j, m, now)
             });
             if let Some((&j, m)) = wanted {
                 tracing::info!(

@@ -13,6 +13,7 @@ use super::{Drone, Phase, Role};
 use crate::coalition::instance::Coalition;
 use crate::coalition::protocol::auction_leader::{AuctionLeader, FillValue};
 use crate::coalition::protocol::{Leader, Machine, Message, Time, Timing, Transmit};
+use crate::coalition::value::RETURN_RESERVE;
 use crate::model::Vec2;
 
 /// Seconds without a member's status before it counts as failed.
@@ -60,21 +61,17 @@ pub struct Relief {
 /// (follower `j` of the fire report's `pads`) at `now`: in a watch of
 /// stints (`fleet.min_stint_s`), when the member must leave before the
 /// mission ends and its time on station left (before it keeps
-/// [`Requirement::return_reserve`] of its flight time, its flight home,
-/// [`Requirement::home_s`], and `descent_s`, its descent over its pad from
-/// its band, [`descent_s`], as [`Drone::leave_if_low`] reckons them) is
-/// down to what a relief needs:
+/// [`RETURN_RESERVE`] of its flight time and its flight home,
+/// [`Requirement::home_s`]) is down to what a relief needs:
 /// [`RELIEF_LEAD_S`] and the median transit to the sector point from the
 /// pads.
 ///
 /// [`Requirement::home_s`]: crate::coalition::value::Requirement::home_s
-/// [`Requirement::return_reserve`]: crate::coalition::value::Requirement::return_reserve
 pub fn relief_due(
     co: &Coalition,
     pads: &[crate::model::Follower],
     j: usize,
     member: &Member,
-    descent_s: f64,
     now: Time,
 ) -> bool {
     let (Some(_), Some(left), Some(point), Some(pad)) = (
@@ -92,8 +89,7 @@ pub fn relief_due(
     let home_s = co
         .requirement
         .home_s((point.pos - pad.pos).norm(), pad.speed_mps);
-    let on_station_s =
-        left - home_s - descent_s - co.requirement.return_reserve * pad.flight_time_s;
+    let on_station_s = left - home_s - RETURN_RESERVE * pad.flight_time_s;
     let mission_left_s = co.requirement.mission_time_s - now.secs();
     on_station_s < mission_left_s && on_station_s <= RELIEF_LEAD_S + median
 }
@@ -270,70 +266,39 @@ impl Drone {
 pub const LEAVE_CLEAR_M: f64 = 10.0;
 
 impl Drone {
-    /// A member orbiting its sector (or flying out to it) whose battery is
-    /// down to its flight home
-    /// ([`crate::coalition::value::Requirement::home_s`], and its
-    /// descent, [`descent_s`]) and its
-    /// reserve ([`Requirement::return_reserve`] of a full battery,
-    /// `fleet.return_reserve`) leaves, in every mission, whether a relief
-    /// came or not: waiting longer, it would reach the autopilot's
-    /// low-battery failsafe far from home, or come down on the way. The
-    /// battery is judged on what the autopilot reports
-    /// ([`VehicleState::flight_time_left_s`]: the reported charge, of the
-    /// roster's endurance or of the flight time its rate of fall gives,
-    /// whichever is less; [`VehicleState::full_flight_time_s`] for the
-    /// full battery the reserve is a share of). It leaves as a relieved
-    /// member does ([`Drone::leave_orbit`]; on its way out, straight home
-    /// in the return band); its leader sees it return and recruits for
-    /// the sector. A successor leading the coalition
-    /// stops leading: the members take over in turn. A relief waiting in
-    /// the relief band of the member it relieves does not (it came on a
-    /// full battery, and its way down would cross the member's orbit). A
-    /// leader loitering leaves likewise ([`Drone::leader_leaves_if_low`]).
-    /// True when it left.
-    ///
-    /// [`Requirement::return_reserve`]: crate::coalition::value::Requirement::return_reserve
-    /// [`VehicleState::flight_time_left_s`]: crate::autopilot::VehicleState::flight_time_left_s
-    /// [`VehicleState::full_flight_time_s`]: crate::autopilot::VehicleState::full_flight_time_s
-    pub(super) fn leave_if_low(
-        &mut self,
-        vehicle: &crate::autopilot::VehicleState,
-        pos: Vec2,
-        now: Time,
-    ) -> bool {
-        if let Role::Leader(_) = self.role {
-            return self.leader_leaves_if_low(vehicle, pos, now);
-        }
-        let (Some(a), Some(full), Role::Follower(j)) = (self.station, self.endurance_s, self.role)
+    /// In a watch of stints (`fleet.min_stint_s`), a member orbiting its
+    /// sector whose battery is down to its flight home
+    /// ([`crate::coalition::value::Requirement::home_s`]) and its reserve
+    /// ([`RETURN_RESERVE`] of its full flight time) leaves whether its
+    /// relief came or not: waiting longer, it would reach the
+    /// autopilot's low-battery failsafe far from home and come down on the
+    /// way. It leaves as a relieved member does ([`Drone::leave_orbit`]);
+    /// its leader sees it return and recruits for the sector. A relief
+    /// waiting in the relief band of the member it relieves does not (it
+    /// came on a full battery, and its way down would cross the member's
+    /// orbit). True when it left.
+    pub(super) fn leave_if_low(&mut self, left_s: f64, pos: Vec2, now: Time) -> bool {
+        let (Some(a), Some(full), Role::Follower(j), None) =
+            (self.station, self.endurance_s, self.role, self.leads)
         else {
             return false;
         };
-        let orbiting = match self.phase {
-            Phase::Orbiting => true,
-            Phase::Transit => false,
-            _ => return false,
+        let Some(req) = self
+            .coalitions
+            .get(a.leader as usize)
+            .map(|c| &c.requirement)
+            .filter(|r| r.min_stint_s.is_some())
+        else {
+            return false;
         };
-        if !self.airborne || self.in_relief_band {
+        if !self.airborne || self.phase != Phase::Orbiting || self.in_relief_band {
             return false;
         }
-        let (Some(req), Some(pad)) = (
-            self.coalitions
-                .get(a.leader as usize)
-                .map(|c| c.requirement.clone()),
-            self.pads.get(j),
-        ) else {
+        let Some(pad) = self.pads.get(j) else {
             return false;
         };
-        let (Some(left_s), Some(full_s)) = (
-            vehicle.flight_time_left_s(full),
-            vehicle.full_flight_time_s(Some(full)),
-        ) else {
-            return false;
-        };
-        let alt_m = vehicle.position.map_or(0.0, |p| p.rel_alt_m);
-        let home_s = req.home_s((pos - pad.pos).norm(), pad.speed_mps) + descent_s(alt_m);
-        let reserve_s = req.return_reserve * full_s;
-        if left_s > home_s + reserve_s {
+        let home_s = req.home_s((pos - pad.pos).norm(), pad.speed_mps);
+        if left_s > home_s + RETURN_RESERVE * full {
             return false;
         }
         tracing::warn!(
@@ -341,115 +306,15 @@ impl Drone {
             sector = a.sector,
             battery_s = left_s,
             home_s,
-            reserve_s,
             t = now.secs(),
             "battery down to the flight home and the reserve; leaving the sector"
         );
-        if self.leads.take().is_some() {
-            // The members take over in turn once its status says it
-            // returns, or once it is silent as their leader.
-            self.roster = None;
-            self.round = None;
-        }
         self.watch = None;
         self.phase = Phase::Returning;
-        if orbiting {
-            self.leave_orbit();
-        } else {
-            // On its way out (a replacement recruited on what its battery
-            // had left): home in the return band from where it is.
-            self.intents
-                .push(super::layers::leaving_intent(&self.flight, self.role));
-        }
-        true
-    }
-
-    /// A leader loitering over its coalition whose battery is down to its
-    /// flight home and its reserve returns to launch: its members see it
-    /// return and the one with the longest battery takes over
-    /// ([`super::succession`]). Its full battery is the flight time the
-    /// reported charge's rate of fall gives (the drone knows no endurance
-    /// of its own); its flight home, from where it is to its home
-    /// (HOME_POSITION): a plane's at its ground speed, a multicopter's at
-    /// its autopilot's RTL speed and with its descent ([`descent_s`]), as
-    /// a member's. It stops leading at once: no
-    /// roster, no round. True when it left.
-    fn leader_leaves_if_low(
-        &mut self,
-        vehicle: &crate::autopilot::VehicleState,
-        pos: Vec2,
-        now: Time,
-    ) -> bool {
-        if self.deposed || !self.airborne || self.phase != Phase::Loitering {
-            return false;
-        }
-        let (Some(co), Some(home), Some(p)) = (&self.coalition, vehicle.home, vehicle.position)
-        else {
-            return false;
-        };
-        let Some(full_s) = vehicle.full_flight_time_s(None) else {
-            return false;
-        };
-        let Some(left_s) = vehicle.flight_time_left_s(full_s) else {
-            return false;
-        };
-        let home_m = (pos - self.origin.to_local(home.lat, home.lon)).norm();
-        // A multicopter leader flies home at its autopilot's RTL speed
-        // (PX4's MPC_XY_CRUISE 5 m/s, ArduCopter's WPNAV_SPEED 10 m/s), a
-        // plane at its ground speed.
-        use crate::autopilot::Family;
-        use crate::model::mission::Autopilot;
-        let home_s = match vehicle.family {
-            Some(Family::Px4) => {
-                home_m / Autopilot::Px4.return_speed_mps() + descent_s(p.rel_alt_m)
-            }
-            Some(Family::ArduCopter) => {
-                home_m / Autopilot::Arducopter.return_speed_mps() + descent_s(p.rel_alt_m)
-            }
-            _ => home_m / p.ground_speed().max(LEADER_HOME_MIN_MPS) + RETURN_MARGIN_S,
-        };
-        let reserve_s = co.requirement.return_reserve * full_s;
-        if left_s > home_s + reserve_s {
-            return false;
-        }
-        tracing::warn!(
-            coalition = co.id,
-            battery_s = left_s,
-            home_s,
-            reserve_s,
-            t = now.secs(),
-            "battery down to the flight home and the reserve; the leader returns"
-        );
-        self.deposed = true;
-        self.roster = None;
-        self.round = None;
-        self.phase = Phase::Returning;
-        self.intents
-            .push(super::layers::leaving_intent(&self.flight, self.role));
+        self.leave_orbit();
         true
     }
 }
-
-/// Seconds a return takes besides the flight home and the descent: out of
-/// the circle, the autopilot's loiter over home before it lands
-/// (ArduCopter's RTL_LOIT_TIME 5 s), the wait for clearance at the start
-/// (`crate::drone::clearance`: a fresh status from every drone, and a turn
-/// behind a return or a launch in its way; 24 s in generated incident 7),
-/// a margin for the wind.
-pub const RETURN_MARGIN_S: f64 = 60.0;
-
-/// Seconds a multicopter's return takes besides its flight home from
-/// `alt_m` above it: the descent over its pad, ArduCopter's RTL from
-/// above its return altitude flying home at the altitude it has
-/// (WPNAV_SPEED_DN 1.5 m/s down to 10 m, LAND_SPEED 0.5 m/s below), and
-/// [`RETURN_MARGIN_S`].
-pub fn descent_s(alt_m: f64) -> f64 {
-    (alt_m - 10.0).max(0.0) / 1.5 + alt_m.clamp(0.0, 10.0) / 0.5 + RETURN_MARGIN_S
-}
-
-/// The slowest a leader's flight home is reckoned at, m/s (its ground
-/// speed, when it reports less: a loiter into the wind).
-pub const LEADER_HOME_MIN_MPS: f64 = 10.0;
 
 /// What a leader knows of one member.
 #[derive(Debug, Clone, Copy, PartialEq)]

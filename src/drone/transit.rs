@@ -200,7 +200,6 @@ mod tests {
                         mission_time_s: 0.0,
                         min_stint_s: None,
                         return_speed_mps: None,
-                        return_reserve: 0.25,
                     },
                     sectors: Vec::new(),
                 };

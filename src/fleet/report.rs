@@ -52,11 +52,6 @@ pub struct Tracker {
     holders: BTreeMap<(usize, usize), Vec<u8>>,
     /// Every handover: a place's follower left it while another orbited it.
     pub handovers: Vec<Handover>,
-    /// Every member that left its place for home (its status went from
-    /// transit or orbit with a sector to returning): in a mission without
-    /// faults and without a watch, a member down to its flight home and
-    /// its reserve.
-    pub returns: Vec<MemberReturn>,
     /// `eligible[j][k]`: follower `j` meets coalition `k`'s needs and
     /// reaches it for a stint, by the fire report.
     eligible: Vec<Vec<bool>>,
@@ -76,19 +71,6 @@ pub struct Handover {
     /// System id of the follower that held on.
     pub to: u8,
     /// Simulated seconds when the first stopped orbiting.
-    pub at_s: f64,
-}
-
-/// A member that left its place for home.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct MemberReturn {
-    /// System id of the member.
-    pub system_id: u8,
-    /// The coalition it left.
-    pub coalition: usize,
-    /// Its sector.
-    pub sector: usize,
-    /// Simulated time of its first status returning, seconds.
     pub at_s: f64,
 }
 
@@ -158,7 +140,6 @@ impl Tracker {
             }
         }
         self.lap(sysid, &s);
-        self.note_return(t, sysid, &s);
         self.last.insert(sysid, s);
         self.seen.insert(sysid, t);
         if self.formed_at.is_none() {
@@ -175,27 +156,6 @@ impl Tracker {
             }
         }
         self.tick(t);
-    }
-
-    /// A member whose last status held or flew to a place and whose status
-    /// `s` now returns goes into [`Tracker::returns`].
-    fn note_return(&mut self, t: f64, sysid: u8, s: &Status) {
-        if s.phase != Phase::Returning || !matches!(s.role, Role::Follower(_)) {
-            return;
-        }
-        let Some(prev) = self.last.get(&sysid) else {
-            return;
-        };
-        if let (Phase::Transit | Phase::Orbiting, Some(coalition), Some(sector)) =
-            (prev.phase, prev.coalition, prev.sector)
-        {
-            self.returns.push(MemberReturn {
-                system_id: sysid,
-                coalition,
-                sector,
-                at_s: t,
-            });
-        }
     }
 
     /// Advance to simulated time `t`: statuses older than

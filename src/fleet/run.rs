@@ -53,9 +53,6 @@ pub struct RunOptions {
     /// The places to cover; none: every place. (`firewatch run --partial`
     /// makes it the places an infeasible mission can fill.)
     pub goal: Option<Goal>,
-    /// Fly for this many simulated seconds, covered or not
-    /// (`--duration`); none: until the goal is met.
-    pub duration_s: Option<f64>,
     /// Station altitudes, speeds, radii.
     pub flight: Flight,
     /// One `firewatch companion` process per drone instead of tasks.
@@ -410,13 +407,10 @@ pub async fn run(mission: &Mission, opts: &RunOptions) -> Result<(RunReport, Ins
                     tracker.full_since
                 };
                 let held = |since: Option<f64>| since.is_some_and(|t| now >= t + HOLD_AFTER_COVERAGE_S);
-                let done = match opts.duration_s {
-                    Some(d) => now >= d,
-                    None => held(goal_since)
-                        && tracker.leaders_lapped()
-                        && now >= last_fault + HOLD_AFTER_COVERAGE_S
-                        && watch_end.is_none_or(|end| now >= end),
-                };
+                let done = held(goal_since)
+                    && tracker.leaders_lapped()
+                    && now >= last_fault + HOLD_AFTER_COVERAGE_S
+                    && watch_end.is_none_or(|end| now >= end);
                 if done {
                     end = End::Done;
                     break;

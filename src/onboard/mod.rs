@@ -152,8 +152,7 @@ impl Companion {
             fence_sent: false,
             launch_holder: None,
             clearance: Clearance::new(sysid, cfg.flight.separation_m)
-                .with_detours(detour_alts(&cfg.flight))
-                .with_low_return(crate::drone::layers::low_return_alt_m(&cfg.flight)),
+                .with_detours(detour_alts(&cfg.flight)),
             loiter_radius_m: cfg.flight.leader_loiter_radius_m,
         };
         c.sync_clock(now, stamp);

@@ -13,7 +13,7 @@ use serde::Serialize;
 use super::faults::{self, SimFault};
 use super::incident::{Defects, Incident};
 use super::invariants::Violation;
-use super::{simulate, SeedRecord, SimulateError, Span};
+use super::{simulate, SeedRecord, SimulateError};
 use crate::model::Mission;
 
 /// Which faults each mission gets (besides the mission's `fleet.faults`).
@@ -150,12 +150,13 @@ pub fn run_seed(
     mission: &Mission,
     seed: u64,
     plan: &FaultPlan,
-    span: impl Into<Span>,
+    limit_s: f64,
 ) -> Result<SeedRecord, SimulateError> {
-    let span = span.into();
     let faults = plan.faults(mission, seed);
     let wall = std::time::Instant::now();
-    match catch_unwind(AssertUnwindSafe(|| simulate(mission, seed, &faults, span))) {
+    match catch_unwind(AssertUnwindSafe(|| {
+        simulate(mission, seed, &faults, limit_s)
+    })) {
         Ok(r) => r.map(|o| o.record),
         Err(p) => Ok(not_flown(
             seed,
@@ -172,14 +173,14 @@ pub fn run_seed(
 /// The generated incident of `seed` ([`incident`]), flown with run seed 0
 /// (as `firewatch simulate DIR/incident-SEED.toml` flies the file
 /// `--write-incident` writes: the same mission, step for step) until
-/// `span` or its `mission.mission_time_s`. An incident the mission
+/// `limit_s` or its `mission.mission_time_s`. An incident the mission
 /// loader refuses is that seed's `incident-loads` violation; a generator
 /// panic its `no-panic`.
 pub fn run_incident(
     seed: u64,
     defects: &Defects,
     plan: &FaultPlan,
-    span: Option<Span>,
+    limit_s: Option<f64>,
 ) -> SeedRecord {
     let wall = std::time::Instant::now();
     let incident = match catch_unwind(|| Incident::generate(seed, defects)) {
@@ -209,7 +210,7 @@ pub fn run_incident(
             wall,
         ),
         Ok(mission) => {
-            let limit = span.unwrap_or_else(|| super::default_limit_s(&mission).into());
+            let limit = limit_s.unwrap_or_else(|| super::default_limit_s(&mission));
             match run_seed(&mission, 0, plan, limit) {
                 Ok(r) => r,
                 Err(e) => not_flown(
@@ -233,19 +234,19 @@ pub fn run_incident(
 /// What a campaign flies.
 #[derive(Debug, Clone, Copy)]
 pub enum Flights<'a> {
-    /// A mission file's mission, seed by seed, for `span`.
+    /// A mission file's mission, seed by seed, until `limit_s`.
     Mission {
         /// The mission.
         mission: &'a Mission,
-        /// How long each flies.
-        span: Span,
+        /// Simulated seconds.
+        limit_s: f64,
     },
     /// The generated incident of each seed ([`run_incident`]).
     Incidents {
         /// Which defects their perimeters may have.
         defects: &'a Defects,
-        /// How long each flies (default: until done, or its mission time).
-        span: Option<Span>,
+        /// Simulated seconds (default each incident's mission time).
+        limit_s: Option<f64>,
     },
 }
 
@@ -257,14 +258,11 @@ pub fn run(
     plan: &FaultPlan,
     plan_text: &str,
     threads: usize,
-    span: impl Into<Span>,
+    limit_s: f64,
     done: &(dyn Fn(&SeedRecord) + Sync),
 ) -> Result<Campaign, CampaignError> {
     run_flights(
-        Flights::Mission {
-            mission,
-            span: span.into(),
-        },
+        Flights::Mission { mission, limit_s },
         seeds,
         plan,
         plan_text,
@@ -293,9 +291,9 @@ pub fn run_flights(
             .into_par_iter()
             .map(|s| {
                 let r = match flights {
-                    Flights::Mission { mission, span } => run_seed(mission, s, plan, span),
-                    Flights::Incidents { defects, span } => {
-                        Ok(run_incident(s, defects, plan, span))
+                    Flights::Mission { mission, limit_s } => run_seed(mission, s, plan, limit_s),
+                    Flights::Incidents { defects, limit_s } => {
+                        Ok(run_incident(s, defects, plan, limit_s))
                     }
                 };
                 if let Ok(r) = &r {

@@ -13,25 +13,15 @@
 //! - `full-coverage-at-optimum`: without faults, every place covered and
 //!   the flown assignment's distance that of the centralized optimum (not
 //!   for a watch of stints, `fleet.min_stint_s`, whose members leave in
-//!   turn, a mission flown for a duration, or one in which a member left
-//!   its place for home before the end, down to its reserve: it is
-//!   checked as with faults);
+//!   turn: it is checked as with faults);
 //! - `fillable-places-covered`: with faults, at the end at least as many
 //!   places covered as the live, eligible followers can fill (a maximum
 //!   matching of the followers no fault disabled to the places they are
 //!   eligible for);
 //! - `separation`: the closest approach of two airborne vehicles is at
-//!   least `fleet.separation_m`;
-//! - `battery-reserve`: no airborne vehicle (above
-//!   [`crate::model::separation::AIRBORNE_M`] over its home) reports less
-//!   charge than `fleet.return_reserve` of a full battery, unless an
-//!   injected fault drained it or took it out of its companion's hands
-//!   (battery drain, GPS lost, its vehicle or companion dead:
-//!   [`crate::sim::SimFault::disables`]).
+//!   least `fleet.separation_m`.
 
-use std::collections::{BTreeMap, BTreeSet};
-
-use mavlink::dialects::ardupilotmega::MavMessage;
+use std::collections::BTreeMap;
 
 use serde::Serialize;
 
@@ -65,24 +55,6 @@ pub struct Checks {
     /// Since when each place has had two holders: (coalition, sector) ->
     /// (since, reported).
     double: BTreeMap<(usize, usize), (f64, bool)>,
-    /// The battery reserve every vehicle keeps in the air.
-    reserve: Reserve,
-}
-
-/// What `battery-reserve` watches: each vehicle's reported charge and
-/// height, as its telemetry says.
-#[derive(Debug, Default)]
-struct Reserve {
-    /// `fleet.return_reserve`, percent; none: not watched.
-    pct: Option<f64>,
-    /// Systems a fault exempts.
-    exempt: BTreeSet<u8>,
-    /// Last reported charge, percent, by system.
-    charge: BTreeMap<u8, f64>,
-    /// Airborne at the last position report, by system.
-    airborne: BTreeMap<u8, bool>,
-    /// Systems already reported.
-    reported: BTreeSet<u8>,
 }
 
 impl Checks {
@@ -129,49 +101,6 @@ impl Checks {
             format!("a flooded frame (header of {from}) reached the negotiation of system {sysid}"),
             now,
         );
-    }
-
-    /// Watch `battery-reserve`: every airborne vehicle keeps `reserve` (a
-    /// fraction of a full battery), but the systems in `exempt`.
-    pub fn watch_reserve(&mut self, reserve: f64, exempt: impl IntoIterator<Item = u8>) {
-        self.reserve.pct = Some(reserve * 100.0);
-        self.reserve.exempt = exempt.into_iter().collect();
-    }
-
-    /// A frame of system `sysid`'s autopilot at `now`: its charge
-    /// (BATTERY_STATUS, SYS_STATUS) and height (GLOBAL_POSITION_INT).
-    pub fn vehicle_frame(&mut self, sysid: u8, msg: &MavMessage, now: f64) {
-        let r = &mut self.reserve;
-        let Some(min) = r.pct.filter(|_| !r.exempt.contains(&sysid)) else {
-            return;
-        };
-        match msg {
-            MavMessage::BATTERY_STATUS(b) if b.id == 0 && b.battery_remaining >= 0 => {
-                r.charge.insert(sysid, b.battery_remaining as f64);
-            }
-            MavMessage::SYS_STATUS(s) if s.battery_remaining >= 0 => {
-                r.charge.insert(sysid, s.battery_remaining as f64);
-            }
-            MavMessage::GLOBAL_POSITION_INT(p) => {
-                let up = p.relative_alt as f64 * 1e-3 > crate::model::separation::AIRBORNE_M;
-                r.airborne.insert(sysid, up);
-            }
-            _ => return,
-        }
-        let (Some(&pct), Some(true)) = (r.charge.get(&sysid), r.airborne.get(&sysid).copied())
-        else {
-            return;
-        };
-        // The report is a whole percent: below by more than its rounding.
-        if pct + 0.5 < min && r.reported.insert(sysid) {
-            self.push(
-                "battery-reserve",
-                format!(
-                    "system {sysid} airborne at {pct:.0} % of its battery, below fleet.return_reserve ({min:.0} %)"
-                ),
-                now,
-            );
-        }
     }
 
     /// A check at the end of the mission failed.

@@ -36,37 +36,6 @@ pub fn default_limit_s(mission: &Mission) -> f64 {
     mission.mission.mission_time_s
 }
 
-/// How long a simulated mission flies: until the tracker says it is done
-/// or `limit_s` simulated seconds passed, or (`whole`, `--duration`) all
-/// of `limit_s`, covered or not.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Span {
-    /// Simulated seconds at most.
-    pub limit_s: f64,
-    /// Fly all of them, whatever the tracker says.
-    pub whole: bool,
-}
-
-impl Span {
-    /// Fly `secs` simulated seconds, covered or not.
-    pub fn duration(secs: f64) -> Span {
-        Span {
-            limit_s: secs,
-            whole: true,
-        }
-    }
-}
-
-impl From<f64> for Span {
-    /// Until done, or `limit_s` at most.
-    fn from(limit_s: f64) -> Span {
-        Span {
-            limit_s,
-            whole: false,
-        }
-    }
-}
-
 /// What one mission gave.
 #[derive(Debug, Clone)]
 pub struct MissionOutcome {
@@ -127,19 +96,17 @@ pub enum SimulateError {
 }
 
 /// Fly `mission` with run seed `seed` and `faults` until the tracker says
-/// it is done or `span`'s simulated seconds passed (all of them for
-/// [`Span::duration`]). A panic inside is not caught here
-/// ([`campaign::run_seed`] does).
+/// it is done or `limit_s` simulated seconds passed. A panic inside is not
+/// caught here ([`campaign::run_seed`] does).
 pub fn simulate(
     mission: &Mission,
     seed: u64,
     faults: &[SimFault],
-    span: impl Into<Span>,
+    limit_s: f64,
 ) -> Result<MissionOutcome, SimulateError> {
-    let span = span.into();
     let wall = std::time::Instant::now();
     let mut w = World::new(mission, seed, faults)?;
-    while w.step(span) {}
+    while w.step(limit_s) {}
     let inst = w.instance().clone();
     let c = inst.coalitions.len();
     let n = inst.followers().len();
@@ -224,19 +191,8 @@ pub fn simulate(
         0.0
     };
     // A watch of stints outlasts batteries: it is judged by its
-    // time-weighted coverage and by its spares, not by its last instant;
-    // so is a mission flown for a duration (it may outlast them too), and
-    // one in which a member left its place for home before the end: down
-    // to its flight home and `fleet.return_reserve`, since the paper's
-    // eligibility lets a follower hold the whole mission on all of its
-    // battery (docs/model.md). A member that leaves so is a departure the
-    // mission did not plan, as a fault is.
-    let reserve_return = t.returns.first().map(|r| r.at_s);
-    if faults.is_empty()
-        && mission.watch_end_s().is_none()
-        && !span.whole
-        && reserve_return.is_none()
-    {
+    // time-weighted coverage and by its spares, not by its last instant.
+    if faults.is_empty() && mission.watch_end_s().is_none() {
         // The optimum fills what the fleet can fill (all places when
         // enough followers are eligible).
         let can = centralized.filled();

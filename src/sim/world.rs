@@ -260,14 +260,6 @@ impl World {
             crate::fleet::run::run_key(mission.mission.seed),
             inst.scenario.origin,
         );
-        let mut checks = Checks::default();
-        checks.watch_reserve(
-            mission.fleet.return_reserve,
-            faults
-                .iter()
-                .filter(|f| f.disables())
-                .map(|f| (f.instance % 255 + 1) as u8),
-        );
         Ok(World {
             perimeter_log,
             operator,
@@ -282,7 +274,7 @@ impl World {
             tracker: Tracker::new(&inst),
             separation: Separation::new(mission.fleet.separation_m),
             observer: SwarmObserver::new(ids),
-            checks,
+            checks: Checks::default(),
             inst,
             drones,
             medium,
@@ -348,9 +340,8 @@ impl World {
     }
 
     /// One pass: everything due by the next event time. Returns false once
-    /// the tracker says the mission is done (unless `span` is a duration)
-    /// or `span.limit_s` passed.
-    pub fn step(&mut self, span: super::Span) -> bool {
+    /// the tracker says the mission is done (or `limit_s` passed).
+    pub fn step(&mut self, limit_s: f64) -> bool {
         let (next, drones_due) = self.next_event();
         // What is due now was handled in the last pass.
         let now = next.max(self.now + 1e-3);
@@ -422,7 +413,7 @@ impl World {
                 && self.tracker.leaders_lapped()
                 && now >= self.last_fault_s + crate::fleet::run::HOLD_AFTER_COVERAGE_S
                 && self.watch_end_s.is_none_or(|end| now >= end);
-            if (done && !span.whole) || now >= span.limit_s {
+            if done || now >= limit_s {
                 return false;
             }
         }
@@ -617,7 +608,6 @@ impl World {
             if matches!(to, Link::Only(l) if l != 0) {
                 continue;
             }
-            self.checks.vehicle_frame(d.sysid, &msg, now);
             if let MavMessage::GLOBAL_POSITION_INT(p) = &msg {
                 let fix = Fix::from_global_position_int(
                     &origin,

@@ -165,8 +165,6 @@ pub struct Clearance {
     next_look: f64,
     /// Heights a blocked go-to may detour at ([`Clearance::with_detours`]).
     detour_alts: Vec<f64>,
-    /// The height of the low return band ([`Clearance::with_low_return`]).
-    low_return_alt_m: Option<f64>,
     /// The go-tos of a detour still to fly, after the one under way.
     route: std::collections::VecDeque<Intent>,
 }
@@ -185,7 +183,6 @@ impl Clearance {
             waiting: None,
             next_look: 0.0,
             detour_alts: Vec::new(),
-            low_return_alt_m: None,
             route: Default::default(),
         }
     }
@@ -198,14 +195,6 @@ impl Clearance {
     /// its band ([`RETURN_DETOURS_M`]).
     pub fn with_detours(mut self, alts: Vec<f64>) -> Clearance {
         self.detour_alts = alts;
-        self
-    }
-
-    /// A multicopter's return that what another drone holds keeps waiting
-    /// for [`DETOUR_AFTER_S`] may fly home at `alt_m` instead, below its
-    /// return band, if that is clear (before any detour).
-    pub fn with_low_return(mut self, alt_m: Option<f64>) -> Clearance {
-        self.low_return_alt_m = alt_m;
         self
     }
 
@@ -364,12 +353,7 @@ impl Clearance {
         {
             if let Some(rest) = self.rest(p) {
                 let from = rest.with_slack(rest.slack_m + base_m + lag_m);
-                if let Some((intent, r)) = self.clear_low_return(&req.intent, from, &reckon) {
-                    req.intent = intent;
-                    req.reservation = Some(r);
-                    req.since = now;
-                    verdict = Err(Wait::Fresh(self.me));
-                } else if let Some((alt, r)) = self.clear_detour(&req.intent, from, &detour) {
+                if let Some((alt, r)) = self.clear_detour(&req.intent, from, &detour) {
                     req.reservation = Some(r);
                     req.detour_alt_m = Some(alt);
                     req.since = now;
@@ -398,32 +382,6 @@ impl Clearance {
                 None
             }
         }
-    }
-
-    /// A return in the low return band instead of its own
-    /// ([`Clearance::with_low_return`]), when that is clear of what every
-    /// other drone holds: two returns converging on one staging area in
-    /// one band wait for each other for the whole flight home, in two
-    /// bands only near the ground.
-    fn clear_low_return(
-        &self,
-        intent: &Intent,
-        from: Point,
-        reckon: &impl Fn(&Intent, Point) -> Option<Reservation>,
-    ) -> Option<(Intent, Reservation)> {
-        let (Intent::Return { alt_m }, Some(low)) = (*intent, self.low_return_alt_m) else {
-            return None;
-        };
-        if low >= alt_m {
-            return None;
-        }
-        let low = Intent::Return { alt_m: low };
-        let r = reckon(&low, from)?;
-        let clear = self
-            .heard
-            .values()
-            .all(|h| h.held.is_none_or(|q| !q.conflicts(&r, self.separation_m)));
-        clear.then_some((low, r))
     }
 
     /// The first detour height whose route is clear of what every other

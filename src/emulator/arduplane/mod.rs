@@ -169,10 +169,7 @@ impl ArduPlane {
         params.load_defaults(parameters::SITL_DEFAULTS);
         params.put(SYSID_THISMAV, sysid as f32);
         // The battery holds `flight_time_s` of flight (the battery model).
-        params.put(
-            BATT_CAPACITY,
-            Battery::plane_capacity_mah(flight_time_s) as f32,
-        );
+        params.put(BATT_CAPACITY, Battery::capacity_mah(flight_time_s) as f32);
         let mut p = ArduPlane {
             sysid,
             home,
@@ -186,7 +183,7 @@ impl ArduPlane {
             mode: mode::INITIALISING,
             armed: false,
             frame: FixedWing::default(),
-            battery: Battery::plane(flight_time_s),
+            battery: Battery::new(flight_time_s),
             wp: None,
             guided_radius: 0.0,
             loiter_dir: 1.0,

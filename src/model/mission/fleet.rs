@@ -132,13 +132,6 @@ pub struct FleetSection {
     /// `mission.mission_time_s`.
     #[serde(default)]
     pub min_stint_s: Option<f64>,
-    /// The share of a full battery every drone keeps when it comes home,
-    /// beyond its flight home (0 to 1, default 0.25): a member down to its
-    /// flight home and this reserve leaves its station, in every mission;
-    /// in a watch of stints a follower is eligible only if it can fly out,
-    /// hold the stint and come home with it.
-    #[serde(default = "default_return_reserve")]
-    pub return_reserve: f64,
     /// The fleet as it is, one entry per drone (`[[fleet.drones]]`); empty:
     /// pads and identities drawn from the seed.
     #[serde(default)]
@@ -163,7 +156,6 @@ impl Default for FleetSection {
             separation_m: default_separation(),
             turnaround_s: None,
             min_stint_s: None,
-            return_reserve: default_return_reserve(),
             drones: Vec::new(),
         }
     }
@@ -249,10 +241,6 @@ fn default_leader_alt() -> f64 {
 fn default_speedup() -> f64 {
     1.0
 }
-fn default_return_reserve() -> f64 {
-    crate::coalition::value::RETURN_RESERVE
-}
-
 fn default_takeoff_deadline() -> f64 {
     DEFAULT_TAKEOFF_DEADLINE_S
 }
@@ -323,15 +311,6 @@ impl FleetSection {
             return Err((
                 "fleet.min_stint_s".into(),
                 format!("must be > 0 seconds, got {t}"),
-            ));
-        }
-        let r = self.return_reserve;
-        if !(0.0..1.0).contains(&r) {
-            return Err((
-                "fleet.return_reserve".into(),
-                format!(
-                    "must be a fraction of a full battery, from 0 up to (not including) 1, got {r}"
-                ),
             ));
         }
         for (k, e) in &self.endpoints {
@@ -430,22 +409,6 @@ mod tests {
             let (field, msg) = f.validate(4).unwrap_err();
             assert_eq!(field, "fleet.min_stint_s", "{bad}");
             assert!(msg.contains("> 0"), "{msg}");
-        }
-    }
-
-    #[test]
-    fn the_return_reserve_is_a_quarter_by_default_and_a_fraction() {
-        let f: FleetSection = toml::from_str("").unwrap();
-        assert_eq!(f.return_reserve, 0.25);
-        for good in ["0", "0.3", "0.99"] {
-            let f: FleetSection = toml::from_str(&format!("return_reserve = {good}")).unwrap();
-            assert!(f.validate(4).is_ok(), "{good}");
-        }
-        for bad in ["1", "1.5", "-0.1", "nan", "inf"] {
-            let f: FleetSection = toml::from_str(&format!("return_reserve = {bad}")).unwrap();
-            let (field, msg) = f.validate(4).unwrap_err();
-            assert_eq!(field, "fleet.return_reserve", "{bad}");
-            assert!(msg.contains("fraction"), "{msg}");
         }
     }
 
