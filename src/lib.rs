@@ -31,8 +31,9 @@
 //! - [`link`]: MAVLink links: the incremental deframer that turns a byte
 //!   stream into frames and counts what is not one, the generated swarm
 //!   dialect, the codec between negotiation messages and swarm frames, a
-//!   fire perimeter in chunks (cut, reassembled, published), and MAVLink 2
-//!   signing of the swarm link.
+//!   fire perimeter in chunks (cut, reassembled, published, simplified to
+//!   fit the radio, and delivered paced and confirmed by each drone's
+//!   FW_PERIMETER_ACK), and MAVLink 2 signing of the swarm link.
 //! - [`emulator`]: the vehicle emulator's pure core (multicopter and
 //!   fixed-wing physics, battery, the boot timeline and reboots, the ArduCopter,
 //!   ArduPlane and PX4 personalities: modes, arming checks, commands, acks,
@@ -50,7 +51,8 @@
 //!   drone's (separation by construction, docs/separation.md), and the
 //!   fence it gives its autopilot.
 //! - [`onboard`]: a drone's companion as a sans-IO machine: adapter, drone,
-//!   status timer and the swarm endpoint (sign, verify, deframe, decode),
+//!   status timer and the swarm endpoint (sign, verify, deframe, decode,
+//!   acknowledge perimeters, log what it rejects),
 //!   frames in and out with `now` a parameter, so a simulation can step it
 //!   with emulated vehicles in virtual time; and the fuzz harness of its
 //!   swarm receive path.
@@ -59,14 +61,22 @@
 //! - [`fleet`]: `firewatch run`: emulated fleet, the tokio driver of the
 //!   [`medium`] and companions on loopback, the coverage tracker (with each
 //!   place's coverage over time and why each gap began), the growing fire
-//!   and its perimeter updates, its progress snapshots, tlogs and the
-//!   report.
+//!   and its perimeter updates (every perimeter in force, grown or pushed,
+//!   and who holds it), its progress snapshots, tlogs and the report.
 //! - [`emulate`]: its IO shell: tokio tasks serving each vehicle on the ports
 //!   SITL uses.
 //! - [`report`]: pictures (PNG and SVG), GeoJSON and JSON results.
+//! - [`cot`]: the common operating picture: the fleet, its zones, sectors
+//!   and the fire as a ground station hears them, built from MAVLink frames
+//!   and FW_STATUS, and sent as Cursor on Target events (XML or TAK
+//!   Protocol version 1) over UDP or TCP (`firewatch run --cot`,
+//!   `firewatch cot`).
+//! - [`serve`]: the live page of that picture (axum, server-sent events,
+//!   assets in the binary), `--serve`.
 //! - [`sim`]: `firewatch simulate`: the whole fleet (emulated vehicles,
 //!   companions, the medium) in one deterministic event loop in virtual
-//!   time, with injected faults, checked invariants and seeded campaigns.
+//!   time, with injected faults (perimeter pushes among them), checked
+//!   invariants, seeded campaigns and generated incidents.
 //! - [`clock`]: simulated time for the tokio drivers (the emulator's IO
 //!   shell, the companion, the runner, the radio): wall time times the
 //!   speedup.
