@@ -30,15 +30,6 @@ fn manifest(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
 
-/// A UDP port free on loopback right now.
-fn free_udp_port() -> u16 {
-    std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
 /// Wait for `child` to exit within `limit`; its status.
 fn wait(child: &mut Kill, what: &str, limit: Duration) -> std::process::ExitStatus {
     let start = Instant::now();
@@ -57,7 +48,7 @@ fn a_gcs_listener_sees_clockwise_orbits_and_the_reported_coalitions() {
     let dir = std::env::temp_dir().join(format!("firewatch-gcs-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let port = free_udp_port();
+    let port = common::free_udp_port();
     let listener_json = dir.join("listener.json");
     let listener_err = dir.join("listener.err");
 

@@ -27,14 +27,6 @@ use std::time::{Duration, Instant};
 use common::Kill;
 use serde_json::Value;
 
-fn free_udp_port() -> u16 {
-    std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
 fn script(name: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/py")
@@ -66,7 +58,11 @@ fn fig3_in_tak_and_in_a_browser_shows_every_drone_and_the_gap_a_killed_member_le
     let mission = dir.join("mission.toml");
     std::fs::write(&mission, text).unwrap();
     let out = dir.join("out");
-    let (xml, proto, page) = (free_udp_port(), free_udp_port(), common::free_port());
+    let (xml, proto, page) = (
+        common::free_udp_port(),
+        common::free_udp_port(),
+        common::free_port(),
+    );
 
     // The TAK client first: it prints "ready" once it listens.
     let mut listener = Kill(
@@ -355,7 +351,7 @@ fn firewatch_cot_turns_a_ground_station_stream_into_cot_and_refuses_bad_endpoint
     let tak = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
     tak.set_read_timeout(Some(Duration::from_millis(500)))
         .unwrap();
-    let gcs = free_udp_port();
+    let gcs = common::free_udp_port();
     let mut cot = Kill(
         Command::new(env!("CARGO_BIN_EXE_firewatch"))
             .arg("cot")
@@ -450,7 +446,7 @@ fn firewatch_cot_hears_the_swarm_through_a_hub_and_places_a_drone_its_companion_
 
     let py = common::python();
     // sitl/swarm_hub.py passes every datagram to every peer it heard.
-    let hub_port = free_udp_port();
+    let hub_port = common::free_udp_port();
     let mut hub = Kill(
         Command::new(&py)
             .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("sitl/swarm_hub.py"))
@@ -471,7 +467,10 @@ fn firewatch_cot_hears_the_swarm_through_a_hub_and_places_a_drone_its_companion_
     let mut cot = Kill(
         Command::new(env!("CARGO_BIN_EXE_firewatch"))
             .arg("cot")
-            .args(["--gcs", &format!("udpin:127.0.0.1:{}", free_udp_port())])
+            .args([
+                "--gcs",
+                &format!("udpin:127.0.0.1:{}", common::free_udp_port()),
+            ])
             .args(["--swarm", &format!("udpout:127.0.0.1:{hub_port}")])
             .args(["--cot", &format!("udp:{}", tak.local_addr().unwrap())])
             .args(["--duration", "60"])
@@ -486,6 +485,24 @@ fn firewatch_cot_hears_the_swarm_through_a_hub_and_places_a_drone_its_companion_
     let start = Instant::now();
     let mut buf = [0u8; 65_536];
     let mut n_status = 0u32;
+    // System 12's companion, a leader loitering over coalition 0, a little
+    // further north in each status: a new position each time.
+    let leader_status = |n: u32| {
+        frame(
+            12,
+            191,
+            &SwarmMessage::FW_STATUS(FW_STATUS_DATA {
+                role: FwRole::FW_ROLE_LEADER,
+                phase: FwPhase::FW_PHASE_LOITERING,
+                coalition: 0,
+                sector: 255,
+                lat: 351_000_000 + n as i32,
+                lon: -1_117_000_000,
+                relative_alt: 120_000,
+                ..Default::default()
+            }),
+        )
+    };
     let event = loop {
         assert!(
             start.elapsed() < Duration::from_secs(30),
@@ -496,21 +513,7 @@ fn firewatch_cot_hears_the_swarm_through_a_hub_and_places_a_drone_its_companion_
             }
         );
         n_status += 1;
-        let status = frame(
-            12,
-            191,
-            &SwarmMessage::FW_STATUS(FW_STATUS_DATA {
-                role: FwRole::FW_ROLE_LEADER,
-                phase: FwPhase::FW_PHASE_LOITERING,
-                coalition: 0,
-                sector: 255,
-                // A little further north each time: a new position.
-                lat: 351_000_000 + n_status as i32,
-                lon: -1_117_000_000,
-                relative_alt: 120_000,
-                ..Default::default()
-            }),
-        );
+        let status = leader_status(n_status);
         companion.send_to(&status, ("127.0.0.1", hub_port)).unwrap();
         let Ok(n) = tak.recv(&mut buf) else {
             continue;
@@ -528,20 +531,7 @@ fn firewatch_cot_hears_the_swarm_through_a_hub_and_places_a_drone_its_companion_
     let until = Instant::now() + Duration::from_secs(20);
     while more < 2 && Instant::now() < until {
         n_status += 1;
-        let status = frame(
-            12,
-            191,
-            &SwarmMessage::FW_STATUS(FW_STATUS_DATA {
-                role: FwRole::FW_ROLE_LEADER,
-                phase: FwPhase::FW_PHASE_LOITERING,
-                coalition: 0,
-                sector: 255,
-                lat: 351_000_000 + n_status as i32,
-                lon: -1_117_000_000,
-                relative_alt: 120_000,
-                ..Default::default()
-            }),
-        );
+        let status = leader_status(n_status);
         companion.send_to(&status, ("127.0.0.1", hub_port)).unwrap();
         if let Ok(n) = tak.recv(&mut buf) {
             if String::from_utf8_lossy(&buf[..n]).contains("firewatch.uav.12") {

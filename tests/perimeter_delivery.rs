@@ -8,7 +8,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use crate::common::Kill;
 use firewatch::model::{Mission, Vec2};
@@ -140,15 +140,7 @@ fn over_sockets_the_push_into_a_running_fig3_is_held_by_all_27() {
             .spawn()
             .unwrap(),
     );
-    let endpoint = out.join("swarm.endpoint");
-    let start = Instant::now();
-    while !endpoint.exists() {
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "no swarm.endpoint"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    let endpoint = crate::common::wait_for_swarm_endpoint(&out);
     // About 30 simulated seconds in.
     std::thread::sleep(Duration::from_secs(3));
     let swarm = std::fs::read_to_string(&endpoint).unwrap();

@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use firewatch::coalition::sectors::sector_points;
 use firewatch::coalition::Instance;
@@ -89,15 +89,7 @@ fn a_pushed_perimeter_moves_the_coalitions_it_left_and_their_members_follow() {
         .spawn()
         .unwrap();
     // The runner writes where its swarm medium listens and the fleet key.
-    let endpoint = out.join("swarm.endpoint");
-    let start = Instant::now();
-    while !endpoint.exists() {
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "no swarm.endpoint"
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    }
+    let endpoint = crate::common::wait_for_swarm_endpoint(&out);
     // Some 60 simulated seconds in: the coalitions are forming or formed.
     std::thread::sleep(Duration::from_secs(6));
     let swarm = std::fs::read_to_string(&endpoint).unwrap();

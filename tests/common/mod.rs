@@ -34,6 +34,30 @@ pub fn free_port() -> u16 {
         .port()
 }
 
+/// A UDP port free on loopback right now.
+pub fn free_udp_port() -> u16 {
+    std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// Wait for the runner to write where its swarm medium listens
+/// (`OUT/swarm.endpoint`), at most a minute.
+pub fn wait_for_swarm_endpoint(out: &std::path::Path) -> std::path::PathBuf {
+    let endpoint = out.join("swarm.endpoint");
+    let start = Instant::now();
+    while !endpoint.exists() {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no swarm.endpoint"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    endpoint
+}
+
 /// A port `p` such that the UDP ports a PX4 instance 0 uses (p, p + 10,
 /// p + 40, p + 4030) are free on loopback right now.
 pub fn free_udp_port_block() -> u16 {
